@@ -1,0 +1,5 @@
+"""``python -m usvtrack`` — same as the ``usvtrack`` command."""
+
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,281 @@
+"""Controllers as explicit state machines: ``init(...) -> state``, ``step(...) -> (command, state)``.
+
+:class:`PaperController` is the law of Jiang et al. (2021), SPEC.md §4–§5: the surge channel
+(22)–(36) and the yaw channel (45)–(59), each with a first-order command filter (dynamic surface
+control) and three adaptive laws. Its state — both filter outputs and all six estimates — is an
+explicit array (layout :data:`STATE_NAMES`) that the simulation logs; nothing is hidden in
+attributes. Filters and estimates advance by forward Euler over one control sample (SPEC.md §9).
+
+The per-sample equations are written once, as compiled functions (:func:`paper_init`,
+:func:`paper_step`); the Python methods of :class:`PaperController` call the same functions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+
+from . import funnel, vessel
+from .params import Params, param
+from .rbf import rbf_norm
+from .reference import target_rhs, tracking_errors
+
+__all__ = ["PaperController", "PaperControllerParams", "CONTROLLERS", "STATE_NAMES",
+           "SIGNAL_NAMES"]
+
+# ---- status codes shared with the simulation kernel -------------------------------------------
+OK, PP_VIOLATED, SINGULAR, DIVERGED = 0, 1, 2, 3
+STATUS_NAMES = ("ok", "pp_violated", "singular", "diverged")
+
+# ---- controller parameter layout ----------------------------------------------------------------
+_GAINS = ("k1", "k2", "k3", "k4", "c1", "c2", "c3", "c4", "c5", "c6", "c7", "c8", "c9", "c10",
+          "c11", "c12", "eps1", "eps2", "iota1", "iota2", "beta1_hat0", "D1_hat0",
+          "lambda1_hat0", "beta2_hat0", "D2_hat0", "lambda2_hat0", "cos_min")
+(K1, K2, K3, K4, C1, C2, C3, C4, C5, C6, C7, C8, C9, C10, C11, C12, EPS1, EPS2, IOTA1, IOTA2,
+ BETA1_0, D1_0, LAMBDA1_0, BETA2_0, D2_0, LAMBDA2_0, COS_MIN) = range(len(_GAINS))
+N_PARAMS = len(_GAINS)
+
+# ---- controller state layout --------------------------------------------------------------------
+STATE_NAMES = ("u_c", "r_c", "beta1_hat", "D1_hat", "lambda1_hat", "beta2_hat", "D2_hat",
+               "lambda2_hat")
+U_C, R_C, BETA1, D1, LAMBDA1, BETA2, D2, LAMBDA2 = range(len(STATE_NAMES))
+N_STATE = len(STATE_NAMES)
+
+# ---- signals a step reports (besides its state) -------------------------------------------------
+SIGNAL_NAMES = ("R_e", "R_n", "b1", "R_t", "psi_r", "psi_e", "psi_r_dot", "alpha_u", "alpha_r",
+                "u_e", "r_e", "h", "eta_t", "eta_r", "tau_u_star", "tau_r_star", "tau_u",
+                "tau_r")
+(S_RE, S_RN, S_B1, S_RT, S_PSIR, S_PSIE, S_PSIRDOT, S_ALPHAU, S_ALPHAR, S_UE, S_RE_, S_H, S_ETAT,
+ S_ETAR, S_TAUUS, S_TAURS, S_TAUU, S_TAUR) = range(len(SIGNAL_NAMES))
+N_SIGNALS = len(SIGNAL_NAMES)
+
+# ---- failure details (which quantity, which equation) ------------------------------------------
+D_NONE, D_RN, D_COS, D_TAU, D_STATE, D_BOUND, D_EST = range(7)
+
+_POS = dict(lo=0.0, lo_open=True)
+_NONNEG = dict(lo=0.0)
+
+
+@dataclass(frozen=True)
+class PaperControllerParams(Params):
+    """Gains of (22)–(59), filter constants (24), (47) and initial estimates (SPEC.md §5, §9)."""
+
+    section = "controller"
+    k1: float = param(0.01, **_POS, doc="(22) gain on R_t")
+    k2: float = param(20.0, **_POS, doc="(32) surge gain")
+    k3: float = param(5.0, **_POS, doc="(45) gain on psi_e")
+    k4: float = param(20.0, **_POS, doc="(55) yaw gain")
+    c1: float = param(1.0, **_NONNEG, doc="(34) rate of beta1_hat")
+    c2: float = param(10.0, **_NONNEG, doc="(34) leakage of beta1_hat")
+    c3: float = param(1.0, **_NONNEG, doc="(35) rate of D1_hat")
+    c4: float = param(10.0, **_NONNEG, doc="(35) leakage of D1_hat")
+    c5: float = param(0.1, **_NONNEG, doc="(36) rate of lambda1_hat")
+    c6: float = param(5.0, **_NONNEG, doc="(36) leakage of lambda1_hat")
+    c7: float = param(1.0, **_NONNEG, doc="(57) rate of beta2_hat")
+    c8: float = param(5.0, **_NONNEG, doc="(57) leakage of beta2_hat")
+    c9: float = param(1.0, **_NONNEG, doc="(58) rate of D2_hat")
+    c10: float = param(5.0, **_NONNEG, doc="(58) leakage of D2_hat")
+    c11: float = param(0.001, **_NONNEG, doc="(59) rate of lambda2_hat")
+    c12: float = param(5.0, **_NONNEG, doc="(59) leakage of lambda2_hat")
+    eps1: float = param(0.001, **_POS, doc="(32)-(33) smoothing epsilon_1")
+    eps2: float = param(0.001, **_POS, doc="(55)-(56) smoothing epsilon_2")
+    iota1: float = param(0.01, **_POS, unit="s", doc="(24) surge command filter time constant")
+    iota2: float = param(0.01, **_POS, unit="s", doc="(47) yaw command filter time constant")
+    beta1_hat0: float = param(0.0, doc="initial beta1_hat")
+    D1_hat0: float = param(0.0, doc="initial D1_hat")
+    lambda1_hat0: float = param(1.0, doc="initial lambda1_hat")
+    beta2_hat0: float = param(0.0, doc="initial beta2_hat")
+    D2_hat0: float = param(0.0, doc="initial D2_hat")
+    lambda2_hat0: float = param(1.0, doc="initial lambda2_hat")
+    cos_min: float = param(1e-6, lo=0.0, hi=1.0, lo_open=True, hi_open=True,
+                           doc="(22) is reported singular when |cos psi_e| < cos_min")
+
+    def to_array(self) -> np.ndarray:
+        """Kernel layout (``K1 … COS_MIN``)."""
+        return np.array([getattr(self, n) for n in _GAINS], dtype=np.float64)
+
+
+# ------------------------------------------------------------------------------------------------
+# compiled per-sample equations
+# ------------------------------------------------------------------------------------------------
+@njit(cache=True)
+def _virtual_controls(t, xs, pc, pv, pt, pf):
+    """Errors, transform and virtual laws (22), (45) at time ``t``.
+
+    ``xs = [x, y, psi, u, v, r, x_d, y_d, psi_d]``. Returns ``(status, detail, R_e, R_n, b1,
+    R_t, Γ_R, ψ_r, ψ_e, ψ̇_r, cos ψ_e, sin ψ_e, α_u, α_r)``.
+    """
+    x, y, psi, u, v, r = xs[0], xs[1], xs[2], xs[3], xs[4], xs[5]
+    x_d, y_d, psi_d = xs[6], xs[7], xs[8]
+    xd_dot, yd_dot, R_d = target_rhs(psi_d, pt)  # (9)
+    x_e, y_e, R_e, psi_r, psi_e, psi_r_dot = tracking_errors(
+        x, y, psi, u, v, x_d, y_d, psi_d, xd_dot, yd_dot, R_d)
+    b1, b1_dot = funnel.performance_bound(t, pf)
+    ok, R_n, R_t, Gamma_R = funnel.transform(R_e, b1)  # (16)-(19)
+    cos_e = math.cos(psi_e)
+    sin_e = math.sin(psi_e)
+    cos_r = math.cos(psi_r)
+    sin_r = math.sin(psi_r)
+    if not ok:
+        return (PP_VIOLATED, D_RN, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e,
+                sin_e, math.nan, math.nan)
+    if abs(cos_e) < pc[COS_MIN]:
+        return (SINGULAR, D_COS, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e,
+                sin_e, math.nan, math.nan)
+    # (22): alpha_u = (k1 R_t - R_n b1' + xd' cos psi_r + yd' sin psi_r - v sin psi_e)/cos psi_e
+    alpha_u = (pc[K1] * R_t - R_n * b1_dot + xd_dot * cos_r + yd_dot * sin_r
+               - v * sin_e) / cos_e
+    alpha_r = pc[K3] * psi_e + psi_r_dot  # (45)
+    return (OK, D_NONE, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,
+            alpha_u, alpha_r)
+
+
+@njit(cache=True)
+def paper_init(t, xs, pc, pv, pt, pf, cs):
+    """Initial controller state into ``cs``: ``u_c(0) = α_u(0)`` (24), ``r_c(0) = α_r(0)`` (47).
+
+    Returns ``(status, detail)``.
+    """
+    res = _virtual_controls(t, xs, pc, pv, pt, pf)
+    cs[U_C] = res[12]
+    cs[R_C] = res[13]
+    cs[BETA1] = pc[BETA1_0]
+    cs[D1] = pc[D1_0]
+    cs[LAMBDA1] = pc[LAMBDA1_0]
+    cs[BETA2] = pc[BETA2_0]
+    cs[D2] = pc[D2_0]
+    cs[LAMBDA2] = pc[LAMBDA2_0]
+    return res[0], res[1]
+
+
+@njit(cache=True)
+def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2, sig, cs_next):
+    """One control sample of the paper's law.
+
+    Reads plant+target state ``xs`` and controller state ``cs`` at time ``t``; writes the
+    reported signals into ``sig`` (layout :data:`SIGNAL_NAMES`) and the state one sample later
+    into ``cs_next``. Returns ``(status, detail, τ_u, τ_r)``.
+    """
+    (status, detail, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,
+     alpha_u, alpha_r) = _virtual_controls(t, xs, pc, pv, pt, pf)
+    sig[S_RE] = R_e
+    sig[S_RN] = R_n
+    sig[S_B1] = b1
+    sig[S_RT] = R_t
+    sig[S_PSIR] = psi_r
+    sig[S_PSIE] = psi_e
+    sig[S_PSIRDOT] = psi_r_dot
+    sig[S_ALPHAU] = alpha_u
+    sig[S_ALPHAR] = alpha_r
+    if status != OK:
+        return status, detail, math.nan, math.nan
+    u, v, r = xs[3], xs[4], xs[5]
+    m11 = pv[vessel.M11]
+    m22 = pv[vessel.M22]
+    m33 = pv[vessel.M33]
+    u_c = cs[U_C]
+    r_c = cs[R_C]
+    beta1 = cs[BETA1]
+    D1h = cs[D1]
+    lam1 = cs[LAMBDA1]
+    beta2 = cs[BETA2]
+    D2h = cs[D2]
+    lam2 = cs[LAMBDA2]
+    eps1 = pc[EPS1]
+    eps2 = pc[EPS2]
+
+    uc_dot = (alpha_u - u_c) / pc[IOTA1]  # (24)
+    rc_dot = (alpha_r - r_c) / pc[IOTA2]  # (47)
+    u_e = u_c - u  # dynamic surface: u_c replaces alpha_u
+    r_e = r_c - r
+    h = rbf_norm(u, v, r, centres, inv2s2)  # (7)-(8)
+
+    # surge channel (31)-(36)
+    eta_t = uc_dot - (m22 / m11) * v * r + Gamma_R * R_t * cos_e
+    bh1 = beta1 * beta1 * h * h
+    k_u = bh1 / math.sqrt(bh1 * u_e * u_e + eps1) + D1h * D1h / math.sqrt(
+        D1h * D1h * u_e * u_e + eps1)  # (33)
+    tau_u_star = eta_t * eta_t * u_e / math.sqrt(eta_t * eta_t * u_e * u_e + eps1) + (
+        pc[K2] + k_u) * u_e  # (32)
+    tau_u = m11 * lam1 * tau_u_star  # (31)
+
+    # yaw channel (54)-(59)
+    eta_r = rc_dot - ((m11 - m22) / m33) * u * v + psi_e
+    bh2 = beta2 * beta2 * h * h
+    k_r = bh2 / math.sqrt(bh2 * r_e * r_e + eps2) + D2h * D2h / math.sqrt(
+        D2h * D2h * r_e * r_e + eps2)  # (56)
+    tau_r_star = eta_r * eta_r * r_e / math.sqrt(eta_r * eta_r * r_e * r_e + eps2) + (
+        pc[K4] + k_r) * r_e  # (55)
+    tau_r = m33 * lam2 * tau_r_star  # (54)
+
+    sig[S_UE] = u_e
+    sig[S_RE_] = r_e
+    sig[S_H] = h
+    sig[S_ETAT] = eta_t
+    sig[S_ETAR] = eta_r
+    sig[S_TAUUS] = tau_u_star
+    sig[S_TAURS] = tau_r_star
+    sig[S_TAUU] = tau_u
+    sig[S_TAUR] = tau_r
+
+    # forward Euler over one sample: filters and the six adaptive laws
+    cs_next[U_C] = u_c + Ts * uc_dot
+    cs_next[R_C] = r_c + Ts * rc_dot
+    cs_next[BETA1] = beta1 + Ts * pc[C1] * (h * abs(u_e) - pc[C2] * beta1)  # (34)
+    cs_next[D1] = D1h + Ts * pc[C3] * (abs(u_e) - pc[C4] * D1h)  # (35)
+    cs_next[LAMBDA1] = lam1 + Ts * pc[C5] * (u_e * tau_u_star - pc[C6] * lam1)  # (36)
+    cs_next[BETA2] = beta2 + Ts * pc[C7] * (h * abs(r_e) - pc[C8] * beta2)  # (57)
+    cs_next[D2] = D2h + Ts * pc[C9] * (abs(r_e) - pc[C10] * D2h)  # (58)
+    cs_next[LAMBDA2] = lam2 + Ts * pc[C11] * (r_e * tau_r_star - pc[C12] * lam2)  # (59)
+    return OK, D_NONE, tau_u, tau_r
+
+
+class PaperController:
+    """The paper's law as a state machine over explicit state arrays.
+
+    Parameters
+    ----------
+    params : PaperControllerParams
+    vessel_params, target_params, performance, rbf_params
+        The known parts of the model the law uses (masses, target, bound, RBF network).
+    """
+
+    name: ClassVar[str] = "paper"
+    params_class: ClassVar[type] = PaperControllerParams
+
+    def __init__(self, params, vessel_params, target_params, performance, rbf_params) -> None:
+        self.params = params
+        self._pc = params.to_array()
+        self._pv = vessel_params.to_array()
+        self._pt = target_params.to_array()
+        self._pf = performance.to_array()
+        self._centres = rbf_params.centre_array
+        self._inv2s2 = rbf_params.inv_two_sigma2
+
+    def init(self, t: float, xs: np.ndarray) -> np.ndarray:
+        """Controller state at time ``t`` for plant+target state ``xs`` (9 values)."""
+        cs = np.zeros(N_STATE)
+        paper_init(float(t), np.asarray(xs, dtype=np.float64), self._pc, self._pv, self._pt,
+                   self._pf, cs)
+        return cs
+
+    def step(self, t: float, Ts: float, xs: np.ndarray, cs: np.ndarray):
+        """One sample: returns ``((τ_u, τ_r), next_state, signals, status)``.
+
+        ``signals`` maps :data:`SIGNAL_NAMES` to values; ``status`` is one of
+        ``"ok"``, ``"pp_violated"``, ``"singular"``.
+        """
+        sig = np.full(N_SIGNALS, np.nan)
+        nxt = np.array(cs, dtype=np.float64)
+        status, _detail, tau_u, tau_r = paper_step(
+            float(t), float(Ts), np.asarray(xs, dtype=np.float64), np.asarray(cs, np.float64),
+            self._pc, self._pv, self._pt, self._pf, self._centres, self._inv2s2, sig, nxt)
+        return (tau_u, tau_r), nxt, dict(zip(SIGNAL_NAMES, sig, strict=True)), STATUS_NAMES[status]
+
+
+#: registry: config name -> controller class
+CONTROLLERS: dict[str, type] = {"paper": PaperController}

@@ -1,0 +1,243 @@
+"""Quantizers between controller and thrusters (4)–(6), SPEC.md §7.
+
+* :class:`HysteresisLogQuantizer` — the HLQ: a relay staircase with memory over the levels
+  ``τ_i = ρ^(1−i) τ_min`` and ``τ_i (1+δ)``, ``ρ = (1−δ)/(1+δ)``;
+* :class:`LogQuantizer` — the static logarithmic quantizer (no hysteresis), for comparison;
+* :class:`NoQuantizer` — the identity ("no quantizer").
+
+The HLQ's memory is the index ``k`` of its current output magnitude ``L_k`` and the sign ``s``
+(``L_0 = 0``, ``L_(2i−1) = τ_i``, ``L_(2i) = τ_i (1+δ)``). Level ``k`` is entered from below when
+``|τ|`` rises past ``up_k`` (``up_(2i−1) = τ_i``, ``up_(2i) = τ_i/(1−δ)``) and left downwards when
+``|τ|`` falls to ``down_k = up_(k−1)`` (``down_1 = τ_min/(1+δ)``, strictly below); otherwise the
+output holds. Several levels may be crossed in one sample; a sign change passes through zero.
+After every update ``down_k < |τ| ≤ up_(k+1)``, which gives Lemma 1: ``Q(τ) = κ τ − E`` with
+``1 − δ ≤ κ ≤ 1 + δ`` and ``|E| ≤ τ_min``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+
+from .params import Params, param
+
+__all__ = [
+    "HysteresisLogQuantizer",
+    "LogQuantizer",
+    "NoQuantizer",
+    "QUANTIZERS",
+    "quantize",
+    "transmissions",
+]
+
+KIND_NONE, KIND_LOG, KIND_HLQ = 0, 1, 2
+Q_KIND, Q_DELTA, Q_TAU_MIN = range(3)
+N_PARAMS = 3
+
+_DELTA = dict(lo=0.0, hi=1.0, lo_open=True, hi_open=True,
+              doc="quantization density delta = (1 - rho)/(1 + rho), 0 < delta < 1")
+_TAU_MIN = dict(lo=0.0, lo_open=True, doc="smallest nonzero level tau_min > 0")
+
+
+@njit(cache=True)
+def _tau_i(i, delta, tau_min):
+    """Level ``τ_i = ρ^(1−i) τ_min = ((1+δ)/(1−δ))^(i−1) τ_min``, i ≥ 1."""
+    return tau_min * ((1.0 + delta) / (1.0 - delta)) ** (i - 1)
+
+
+@njit(cache=True)
+def hlq_level(k, delta, tau_min):
+    """Output magnitude ``L_k`` of HLQ level ``k``."""
+    if k <= 0:
+        return 0.0
+    i = (k + 1) // 2
+    t = _tau_i(i, delta, tau_min)
+    return t if k % 2 == 1 else t * (1.0 + delta)
+
+
+@njit(cache=True)
+def hlq_up(k, delta, tau_min):
+    """Rising threshold of level ``k`` ≥ 1: ``τ_i`` (k = 2i−1) or ``τ_i/(1−δ)`` (k = 2i)."""
+    i = (k + 1) // 2
+    t = _tau_i(i, delta, tau_min)
+    return t if k % 2 == 1 else t / (1.0 - delta)
+
+
+@njit(cache=True)
+def _rising_target(a, delta, tau_min):
+    """``max{j ≥ 0 : up_j < a}``: the level a rising input ends on."""
+    if not a > tau_min:
+        return 0
+    g = math.log((1.0 + delta) / (1.0 - delta))
+    i0 = int(math.floor(math.log(a / tau_min) / g)) + 1  # estimate: τ_i0 ≤ a < τ_(i0+1)
+    j = 2 * i0 - 1
+    if j < 1:
+        j = 1
+    while hlq_up(j + 1, delta, tau_min) < a:  # exact correction of the estimate
+        j += 1
+    while j >= 1 and not hlq_up(j, delta, tau_min) < a:
+        j -= 1
+    return j
+
+
+@njit(cache=True)
+def hlq_step(tau, k, s, delta, tau_min):
+    """One HLQ update. Returns ``(Q, k, s)`` from input ``tau`` and memory ``(k, s)``."""
+    a = abs(tau)
+    sg = 1 if tau > 0.0 else (-1 if tau < 0.0 else 0)
+    if k > 0 and sg != 0 and sg != s:
+        k = 0  # a change of sign passes through zero
+    if k == 0 and sg != 0:
+        s = sg
+    j = _rising_target(a, delta, tau_min)
+    if j > k:
+        k = j  # rose past up_(k+1) … up_j
+    elif k >= 2 and a <= hlq_up(k - 1, delta, tau_min):
+        k = j + 1  # fell to down_k = up_(k-1) or lower: lowest level whose band holds a
+    if k == 1 and a < tau_min / (1.0 + delta):
+        k = 0  # fell below down_1
+    if k == 0:
+        return 0.0, 0, s
+    return s * hlq_level(k, delta, tau_min), k, s
+
+
+@njit(cache=True)
+def log_quantize(tau, delta, tau_min):
+    """Static logarithmic quantizer: ``τ_i sgn τ`` for ``τ_i/(1+δ) < |τ| ≤ τ_i/(1−δ)``, else 0."""
+    a = abs(tau)
+    if not a > tau_min / (1.0 + delta):
+        return 0.0
+    g = math.log((1.0 + delta) / (1.0 - delta))
+    i = int(math.floor(math.log(a * (1.0 + delta) / tau_min) / g)) + 1
+    if i < 1:
+        i = 1
+    while _tau_i(i + 1, delta, tau_min) / (1.0 + delta) < a:
+        i += 1
+    while i > 1 and not _tau_i(i, delta, tau_min) / (1.0 + delta) < a:
+        i -= 1
+    t = _tau_i(i, delta, tau_min)
+    return t if tau > 0.0 else -t
+
+
+@njit(cache=True)
+def quantizer_step(tau, k, s, p):
+    """Dispatch on the kernel parameter array ``p = [kind, delta, tau_min]``; returns (Q, k, s)."""
+    kind = int(p[Q_KIND])
+    if kind == KIND_HLQ:
+        return hlq_step(tau, k, s, p[Q_DELTA], p[Q_TAU_MIN])
+    if kind == KIND_LOG:
+        return log_quantize(tau, p[Q_DELTA], p[Q_TAU_MIN]), k, s
+    return tau, k, s
+
+
+@njit(cache=True)
+def _run(samples, p):
+    out = np.empty_like(samples)
+    k = 0
+    s = 1
+    for n in range(samples.shape[0]):
+        q, k, s = quantizer_step(samples[n], k, s, p)
+        out[n] = q
+    return out
+
+
+class _QuantizerBase:
+    code: ClassVar[int]
+    kind: ClassVar[str]
+
+    def to_array(self) -> np.ndarray:
+        """Kernel layout ``[kind, delta, tau_min]``."""
+        return np.array([self.code, getattr(self, "delta", 0.5),
+                         getattr(self, "tau_min", 1.0)], dtype=np.float64)
+
+    def run(self, samples: np.ndarray) -> np.ndarray:
+        """Quantize a sequence of control samples, starting from the zero state."""
+        x = np.ascontiguousarray(np.asarray(samples, dtype=np.float64).ravel())
+        if not np.all(np.isfinite(x)):
+            raise ValueError("samples must be finite")
+        return _run(x, self.to_array())
+
+
+@dataclass(frozen=True)
+class HysteresisLogQuantizer(_QuantizerBase, Params):
+    """Hysteresis logarithmic quantizer (Zhou, Wen, Yang, IEEE TAC 2014), SPEC.md §7."""
+
+    section = "quantizer"
+    code: ClassVar[int] = KIND_HLQ
+    kind: ClassVar[str] = "hlq"
+    delta: float = param(0.01, **_DELTA)
+    tau_min: float = param(0.005, **_TAU_MIN)
+
+    @property
+    def rho(self) -> float:
+        """Level ratio ``ρ = (1 − δ)/(1 + δ)``."""
+        return (1.0 - self.delta) / (1.0 + self.delta)
+
+    def levels(self, n: int) -> np.ndarray:
+        """The first ``n`` nonzero output magnitudes ``τ_1, τ_1(1+δ), τ_2, …``."""
+        return np.array([hlq_level(k, self.delta, self.tau_min) for k in range(1, n + 1)])
+
+
+@dataclass(frozen=True)
+class LogQuantizer(_QuantizerBase, Params):
+    """Static logarithmic quantizer (memoryless, no hysteresis)."""
+
+    section = "quantizer"
+    code: ClassVar[int] = KIND_LOG
+    kind: ClassVar[str] = "log"
+    delta: float = param(0.01, **_DELTA)
+    tau_min: float = param(0.005, **_TAU_MIN)
+
+    @property
+    def rho(self) -> float:
+        """Level ratio ``ρ = (1 − δ)/(1 + δ)``."""
+        return (1.0 - self.delta) / (1.0 + self.delta)
+
+
+@dataclass(frozen=True)
+class NoQuantizer(_QuantizerBase, Params):
+    """The identity: the controller's command reaches the thrusters unchanged."""
+
+    section = "quantizer"
+    code: ClassVar[int] = KIND_NONE
+    kind: ClassVar[str] = "none"
+
+
+#: registry: config name -> quantizer class
+QUANTIZERS: dict[str, type] = {
+    "hlq": HysteresisLogQuantizer,
+    "log": LogQuantizer,
+    "none": NoQuantizer,
+}
+
+
+def quantize(samples: np.ndarray, delta: float, tau_min: float) -> np.ndarray:
+    """Run the HLQ over a sequence of control samples from its zero state.
+
+    Parameters
+    ----------
+    samples : array_like
+        Controller outputs, one per control sample.
+    delta : float
+        Quantization density, ``0 < delta < 1``.
+    tau_min : float
+        Smallest nonzero level, ``> 0``.
+
+    Returns
+    -------
+    ndarray
+        The quantized samples ``Q(τ)``, same length, each in ``{0, ±τ_i, ±τ_i(1+δ)}``.
+    """
+    return HysteresisLogQuantizer(delta=delta, tau_min=tau_min).run(samples)
+
+
+def transmissions(q: np.ndarray) -> int:
+    """Samples at which the output differs from the previous sample's (the first vs. 0)."""
+    q = np.asarray(q, dtype=float).ravel()
+    if q.size == 0:
+        return 0
+    return int((q[0] != 0.0) + np.count_nonzero(q[1:] != q[:-1]))

@@ -1,0 +1,98 @@
+"""The virtual target (9) and the tracking errors (10)–(14) (SPEC.md §2–§3).
+
+The target is a model like the vessel: :func:`target_rhs` returns derivatives only and is
+integrated together with the vessel in :mod:`usvtrack.simulate`. :func:`target_state` is the
+closed form of (9) for constant velocities, used to check the integrator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .params import Params, param
+
+__all__ = ["TargetParams", "target_rhs", "target_state", "tracking_errors", "wrap_angle"]
+
+U_D, V_D, R_D, X_D0, Y_D0, PSI_D0 = range(6)
+N_PARAMS = 6
+
+
+@dataclass(frozen=True)
+class TargetParams(Params):
+    """Constant velocities and initial pose of the virtual target (9)."""
+
+    section = "target"
+    U_d: float = param(0.5, unit="m/s", doc="target surge speed")
+    V_d: float = param(0.0, unit="m/s", doc="target sway speed")
+    R_d: float = param(0.5 * math.pi / 180.0, unit="rad/s", doc="target yaw rate")
+    x_d0: float = param(0.5, unit="m", doc="target initial x")
+    y_d0: float = param(0.0, unit="m", doc="target initial y")
+    psi_d0: float = param(3.0 * math.pi / 180.0, unit="rad", doc="target initial heading")
+
+    def to_array(self) -> np.ndarray:
+        """The parameters in kernel layout (``U_D … PSI_D0``)."""
+        return np.array([getattr(self, n) for n in self.field_names()], dtype=np.float64)
+
+    @property
+    def initial_state(self) -> np.ndarray:
+        """``η_d(0) = [x_d0, y_d0, psi_d0]``."""
+        return np.array([self.x_d0, self.y_d0, self.psi_d0])
+
+
+@njit(cache=True)
+def target_rhs(psi_d, p):
+    """Right-hand side of (9) (with ``cos ψ_d``, SPEC correction); returns ``(ẋ_d, ẏ_d, ψ̇_d)``."""
+    c = np.cos(psi_d)
+    s = np.sin(psi_d)
+    return p[U_D] * c - p[V_D] * s, p[U_D] * s + p[V_D] * c, p[R_D]
+
+
+def target_state(t: np.ndarray | float, params: TargetParams) -> np.ndarray:
+    """Closed-form solution of (9) for constant ``U_d, V_d, R_d``; returns ``[..., 3]``."""
+    t = np.asarray(t, dtype=float)
+    p = params
+    psi = p.psi_d0 + p.R_d * t
+    if p.R_d == 0.0:
+        c, s = math.cos(p.psi_d0), math.sin(p.psi_d0)
+        x = p.x_d0 + (p.U_d * c - p.V_d * s) * t
+        y = p.y_d0 + (p.U_d * s + p.V_d * c) * t
+    else:
+        s0, c0 = math.sin(p.psi_d0), math.cos(p.psi_d0)
+        x = p.x_d0 + (p.U_d * (np.sin(psi) - s0) + p.V_d * (np.cos(psi) - c0)) / p.R_d
+        y = p.y_d0 + (-p.U_d * (np.cos(psi) - c0) + p.V_d * (np.sin(psi) - s0)) / p.R_d
+    return np.stack([x, y, psi], axis=-1)
+
+
+@njit(cache=True)
+def wrap_angle(a):
+    """Wrap an angle into (−π, π]."""
+    two_pi = 2.0 * math.pi
+    return a - two_pi * math.ceil((a - math.pi) / two_pi)
+
+
+@njit(cache=True)
+def tracking_errors(x, y, psi, u, v, x_d, y_d, psi_d, xd_dot, yd_dot, R_d):
+    """Errors (10)–(11) and their rates (14), (42).
+
+    Returns ``(x_e, y_e, R_e, psi_r, psi_e, psi_r_dot)``. For ``R_e = 0`` the azimuth is the
+    target's heading and its rate the target's yaw rate (Remark 3).
+    """
+    x_e = x_d - x  # (10)
+    y_e = y_d - y
+    R_e = math.sqrt(x_e * x_e + y_e * y_e)
+    c = math.cos(psi)
+    s = math.sin(psi)
+    xe_dot = xd_dot - (u * c - v * s)
+    ye_dot = yd_dot - (u * s + v * c)
+    if R_e > 0.0:
+        psi_r = math.atan2(y_e, x_e)  # equals (11) for x_e != 0
+        psi_r_dot = (x_e * ye_dot - y_e * xe_dot) / (R_e * R_e)
+    else:
+        psi_r = psi_d  # Remark 3
+        psi_r_dot = R_d
+    psi_e = wrap_angle(psi_r - psi)
+    return x_e, y_e, R_e, psi_r, psi_e, psi_r_dot

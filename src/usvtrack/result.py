@@ -1,0 +1,180 @@
+"""The named result of one run: signals by name, status, diagnosis and summary."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import controllers as C
+from .metrics import summarize
+
+__all__ = ["Result"]
+
+
+class Result:
+    """Outcome of :func:`usvtrack.simulate`.
+
+    Attributes
+    ----------
+    config : Scenario
+        The configuration that produced it.
+    t : ndarray
+        Sample times of the recorded rows.
+    status : str
+        ``"ok"``, ``"pp_violated"``, ``"singular"`` or ``"diverged"``.
+    message : str
+        One-paragraph diagnosis (where and why a failed run stopped).
+    summary : dict
+        Metrics over every control sample (see :func:`usvtrack.metrics.summarize`).
+
+    Signals are read by name: ``result["R_e"]``, ``result["lambda1_hat"]`` (see :attr:`names`).
+    """
+
+    def __init__(self, config: Any, data: np.ndarray, names: tuple[str, ...], status: str,
+                 message: str, summary: dict[str, Any]) -> None:
+        self.config = config
+        self._data = data
+        self._index = {n: i for i, n in enumerate(names)}
+        self.names = tuple(names)
+        self.status = status
+        self.message = message
+        self.summary = summary
+
+    @classmethod
+    def from_kernel(cls, config, rec, names, info, last_sig) -> Result:
+        """Assemble a result from the kernel's record, info vector and last signals."""
+        from .simulate import (I_DETAIL, I_MAX_RN, I_NWIN, I_SAMPLES, I_STATUS, I_SUMSQ,
+                               I_T_END, I_TRANS_R, I_TRANS_U)
+
+        status = C.STATUS_NAMES[int(info[I_STATUS])]
+        detail = int(info[I_DETAIL])
+        sig = dict(zip(C.SIGNAL_NAMES, (float(x) for x in last_sig), strict=True))
+        t_end = float(info[I_T_END])
+        samples = int(info[I_SAMPLES])
+        message = diagnose(status, detail, t_end, sig, config, samples)
+        nwin = int(info[I_NWIN])
+        rms = math.sqrt(info[I_SUMSQ] / nwin) if nwin else None
+        summary = summarize(
+            config, status=status, message=message, t_end=t_end, samples=samples,
+            max_R_n=float(info[I_MAX_RN]), rms_R_e_last_50s=rms,
+            transmissions_u=int(info[I_TRANS_U]), transmissions_r=int(info[I_TRANS_R]),
+            final_R_e=(float(rec[-1, names.index("R_e")]) if len(rec) else None),
+            failure=_failure(status, detail, t_end, sig))
+        return cls(config, rec, names, status, message, summary)
+
+    # ------------------------------------------------------------------ access
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times of the recorded rows [s]."""
+        return self._data[:, 0]
+
+    @property
+    def ok(self) -> bool:
+        """True if the run completed with the bound kept."""
+        return self.status == "ok"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._data[:, self._index[name]]
+        except KeyError:
+            raise KeyError(f"unknown signal {name!r}; known: {', '.join(self.names)}") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._index
+
+    def __len__(self) -> int:
+        return self._data.shape[0]
+
+    def __repr__(self) -> str:
+        return (f"Result({self.config.name!r}, status={self.status!r}, rows={len(self)}, "
+                f"t_end={self.summary['t_end']:g})")
+
+    def estimates(self) -> dict[str, np.ndarray]:
+        """The six adaptive estimates by name."""
+        return {n: self[n] for n in C.STATE_NAMES[2:]}
+
+    def to_pandas(self):
+        """All recorded signals as a :class:`pandas.DataFrame` (one column per name)."""
+        import pandas as pd
+
+        return pd.DataFrame(self._data, columns=list(self.names))
+
+    # ------------------------------------------------------------------ files
+    def save(self, out: str | Path, *, every: int = 1) -> Path:
+        """Write ``timeseries.csv``, ``summary.json`` and the resolved ``config.toml``.
+
+        Parameters
+        ----------
+        out : path
+            Directory (created if missing).
+        every : int
+            Keep every N-th recorded row in the CSV (the summary is not affected).
+        """
+        from .config import dumps
+
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "config.toml").write_text(dumps(self.config), encoding="utf-8")
+        write_csv(out / "timeseries.csv", self.names, self._data[::every])
+        (out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n",
+                                          encoding="utf-8")
+        return out
+
+
+def write_csv(path: Path, names: tuple[str, ...], data: np.ndarray) -> None:
+    """CSV with a header row; values with 10 significant digits (``%.10g``)."""
+    import pandas as pd
+
+    pd.DataFrame(data, columns=list(names)).to_csv(path, index=False, float_format="%.10g")
+
+
+_WHY = {
+    C.D_RN: "R_n = R_e/b1 reached 1",
+    C.D_COS: "cos(psi_e) vanished",
+    C.D_TAU: "the command became non-finite",
+    C.D_STATE: "the plant state became non-finite",
+    C.D_BOUND: "a velocity or command exceeded simulation.divergence_bound",
+    C.D_EST: "a filter state or adaptive estimate became non-finite",
+}
+
+
+def _failure(status: str, detail: int, t_end: float, sig: dict[str, float]) -> dict | None:
+    if status == "ok":
+        return None
+    eq = {C.D_RN: "(16)-(17)", C.D_COS: "(22)", C.D_TAU: "(31), (54)", C.D_STATE: "(1)-(2)",
+          C.D_BOUND: "(1)-(2), (31), (54)", C.D_EST: "(24), (34)-(36), (47), (57)-(59)"}[detail]
+    keep = ("R_e", "R_n", "b1", "psi_e", "u_e", "r_e", "tau_u", "tau_r")
+    return {"t": t_end, "reason": _WHY[detail], "equation": eq,
+            "values": {k: (sig[k] if math.isfinite(sig[k]) else None) for k in keep}}
+
+
+def diagnose(status: str, detail: int, t_end: float, sig: dict[str, float], config: Any,
+             samples: int) -> str:
+    """One-paragraph diagnosis of how a run ended."""
+    T = config.simulation.T
+    if status == "ok":
+        return (f"completed {T:g} s ({samples} control samples); R_e stayed inside b1(t)")
+    at = f"at t = {t_end:.4f} s (sample {samples})"
+    if detail == C.D_RN:
+        return (f"prescribed performance violated {at}: R_e = {sig['R_e']:.6g} m reached "
+                f"b1 = {sig['b1']:.6g} m (R_n = {sig['R_n']:.6g} >= 1), where the transform "
+                "(17) R_t = tan(pi R_n / 2) is undefined; data kept up to the previous sample")
+    if detail == C.D_COS:
+        return (f"singular surge command {at}: cos(psi_e) = {math.cos(sig['psi_e']):.3g} "
+                f"(psi_e = {sig['psi_e']:.6g} rad) divides (22) alpha_u; "
+                f"|cos psi_e| < controller.cos_min = {config.controller.cos_min:g}")
+    if detail == C.D_TAU:
+        return (f"diverged {at}: the command is not finite (tau_u = {sig['tau_u']:.6g}, "
+                f"tau_r = {sig['tau_r']:.6g}) in (31)/(54)")
+    if detail == C.D_STATE:
+        return (f"diverged {at}: the vessel state became non-finite in the RK4 step that "
+                "followed this sample")
+    if detail == C.D_BOUND:
+        return (f"diverged {at}: |u|, |v|, |r| or |tau| exceeded simulation.divergence_bound "
+                f"= {config.simulation.divergence_bound:g}")
+    return (f"diverged {at}: a command-filter state or adaptive estimate became non-finite "
+            "((24), (47), (34)-(36), (57)-(59))")

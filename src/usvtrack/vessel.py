@@ -1,0 +1,111 @@
+"""The 3-DOF underactuated vessel, equations (1)–(3) with Table 1 (SPEC.md §1).
+
+The model returns derivatives only; integration lives in :mod:`usvtrack.simulate`.
+
+State ``[x, y, psi, u, v, r]``; input: generalized forces ``[X, Y, N]`` acting in surge, sway and
+yaw, i.e. ``X = Q(tau_u) + tau_wu``, ``Y = tau_wv``, ``N = Q(tau_r) + tau_wr`` in (2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .params import Params, param
+
+__all__ = ["VesselParams", "rhs", "kinetic_energy", "damping_power", "vessel_rhs"]
+
+# layout of the parameter array used by the compiled kernels
+M11, M22, M33, DU, DU2, DU3, DV, DV2, DV3, DR, DR2, DR3 = range(12)
+N_PARAMS = 12
+
+_POS = dict(lo=0.0, lo_open=True)
+_NONNEG = dict(lo=0.0)
+
+
+@dataclass(frozen=True)
+class VesselParams(Params):
+    """Inertia and damping of the vessel (Table 1; dimensionless ship model)."""
+
+    section = "vessel"
+    m11: float = param(1.1274, **_POS, doc="surge inertia incl. added mass")
+    m22: float = param(1.8902, **_POS, doc="sway inertia incl. added mass")
+    m33: float = param(0.1278, **_POS, doc="yaw inertia incl. added inertia")
+    d_u: float = param(0.0358, **_NONNEG, doc="linear surge damping")
+    d_u2: float = param(0.0179, **_NONNEG, doc="quadratic surge damping (|u| u)")
+    d_u3: float = param(0.00895, **_NONNEG, doc="cubic surge damping (|u|^2 u)")
+    d_v: float = param(0.1183, **_NONNEG, doc="linear sway damping")
+    d_v2: float = param(0.05915, **_NONNEG, doc="quadratic sway damping")
+    d_v3: float = param(0.029575, **_NONNEG, doc="cubic sway damping")
+    d_r: float = param(0.0308, **_NONNEG, doc="linear yaw damping")
+    d_r2: float = param(0.0154, **_NONNEG, doc="quadratic yaw damping")
+    d_r3: float = param(0.0077, **_NONNEG, doc="cubic yaw damping")
+
+    def to_array(self) -> np.ndarray:
+        """The parameters in kernel layout (``M11 … DR3``)."""
+        return np.array([getattr(self, n) for n in self.field_names()], dtype=np.float64)
+
+
+@njit(cache=True)
+def vessel_rhs(psi, u, v, r, X, Y, N, p):
+    """Right-hand side of (1)–(2); returns ``(ẋ, ẏ, ψ̇, u̇, v̇, ṙ)``.
+
+    ``p`` is the kernel parameter array of :class:`VesselParams`.
+    """
+    m11 = p[M11]
+    m22 = p[M22]
+    m33 = p[M33]
+    c = np.cos(psi)
+    s = np.sin(psi)
+    # (3): f_u = (d_u u + d_u2 |u| u + d_u3 |u|^2 u) / m11, likewise f_v, f_r
+    fu = (p[DU] + p[DU2] * abs(u) + p[DU3] * u * u) * u / m11
+    fv = (p[DV] + p[DV2] * abs(v) + p[DV3] * v * v) * v / m22
+    fr = (p[DR] + p[DR2] * abs(r) + p[DR3] * r * r) * r / m33
+    x_dot = u * c - v * s  # (1)
+    y_dot = u * s + v * c
+    psi_dot = r
+    u_dot = (m22 / m11) * v * r - fu + X / m11  # (2)
+    v_dot = -(m11 / m22) * u * r - fv + Y / m22
+    r_dot = ((m11 - m22) / m33) * u * v - fr + N / m33
+    return x_dot, y_dot, psi_dot, u_dot, v_dot, r_dot
+
+
+def rhs(t: float, state: np.ndarray, forces: np.ndarray, params: VesselParams) -> np.ndarray:
+    """Vessel derivative ``f(t, state, input, params) -> state_dot``.
+
+    Parameters
+    ----------
+    t : float
+        Time (the model is time-invariant; kept for the standard signature).
+    state : array_like, shape (6,)
+        ``[x, y, psi, u, v, r]``.
+    forces : array_like, shape (3,)
+        Generalized forces ``[X, Y, N]`` in surge, sway and yaw.
+    params : VesselParams
+
+    Returns
+    -------
+    ndarray, shape (6,)
+    """
+    _, _, psi, u, v, r = (float(s) for s in state)
+    X, Y, N = (float(f) for f in forces)
+    return np.array(vessel_rhs(psi, u, v, r, X, Y, N, params.to_array()))
+
+
+def kinetic_energy(nu: np.ndarray, params: VesselParams) -> np.ndarray:
+    """Kinetic energy ``(m11 u² + m22 v² + m33 r²)/2`` of body velocities ``nu[..., 3]``."""
+    nu = np.asarray(nu, dtype=float)
+    return 0.5 * (params.m11 * nu[..., 0] ** 2 + params.m22 * nu[..., 1] ** 2
+                  + params.m33 * nu[..., 2] ** 2)
+
+
+def damping_power(nu: np.ndarray, params: VesselParams) -> np.ndarray:
+    """Power dissipated by damping, ``Σ (d + d2|·| + d3|·|²)·²`` ≥ 0 (closed form of −dE/dt)."""
+    nu = np.asarray(nu, dtype=float)
+    u, v, r = nu[..., 0], nu[..., 1], nu[..., 2]
+    p = params
+    return ((p.d_u + p.d_u2 * abs(u) + p.d_u3 * u * u) * u * u
+            + (p.d_v + p.d_v2 * abs(v) + p.d_v3 * v * v) * v * v
+            + (p.d_r + p.d_r2 * abs(r) + p.d_r3 * r * r) * r * r)
