@@ -202,7 +202,8 @@ def _quantizer(data: dict[str, Any], path: str) -> Params:
     data = dict(data)
     kind = data.pop("kind", "hlq")
     if kind not in QUANTIZERS:
-        raise ConfigError(f"{path}.kind", kind, f"unknown quantizer; known: {', '.join(QUANTIZERS)}")
+        raise ConfigError(f"{path}.kind", kind,
+                          f"unknown quantizer; known: {', '.join(QUANTIZERS)}")
     return QUANTIZERS[kind].from_dict(data, path)
 
 

@@ -1,4 +1,4 @@
-"""Controllers as explicit state machines: ``init(...) -> state``, ``step(...) -> (command, state)``.
+"""Controllers as explicit state machines: ``init(...) -> state``, ``step(...) -> (command, next)``.
 
 :class:`PaperController` is the law of Jiang et al. (2021), SPEC.md §4–§5: the surge channel
 (22)–(36) and the yaw channel (45)–(59), each with a first-order command filter (dynamic surface
@@ -109,7 +109,7 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
     ``xs = [x, y, psi, u, v, r, x_d, y_d, psi_d]``. Returns ``(status, detail, R_e, R_n, b1,
     R_t, Γ_R, ψ_r, ψ_e, ψ̇_r, cos ψ_e, sin ψ_e, α_u, α_r)``.
     """
-    x, y, psi, u, v, r = xs[0], xs[1], xs[2], xs[3], xs[4], xs[5]
+    x, y, psi, u, v = xs[0], xs[1], xs[2], xs[3], xs[4]
     x_d, y_d, psi_d = xs[6], xs[7], xs[8]
     xd_dot, yd_dot, R_d = target_rhs(psi_d, pt)  # (9)
     x_e, y_e, R_e, psi_r, psi_e, psi_r_dot = tracking_errors(

@@ -62,3 +62,66 @@ def transmission_rate(q: np.ndarray, dt: float) -> float:
 
     q = np.asarray(q, dtype=float)
     return transmissions(q) / (q.size * dt) if q.size else float("nan")
+
+
+def target_bearing_ahead(result: Any) -> np.ndarray:
+    """Along-heading distance to the target, ``cos ψ x_e + sin ψ y_e`` (> 0: target ahead)."""
+    x_e = result["x_d"] - result["x"]
+    y_e = result["y_d"] - result["y"]
+    return np.cos(result["psi"]) * x_e + np.sin(result["psi"]) * y_e
+
+
+def required_surge_thrust(result: Any) -> np.ndarray:
+    """Surge force that would hold the current surge speed, from (2):
+    ``m11 u̇ = 0  ⇔  Q(τ_u) = m11 f_u(u) − τ_wu − m22 v r``.
+
+    Uses the simulator's true damping (an analysis quantity, not known to the controller).
+    """
+    p = result.config.vessel
+    u = result["u"]
+    damping = (p.d_u + p.d_u2 * np.abs(u) + p.d_u3 * u * u) * u
+    return damping - result["tau_wu"] - p.m22 * result["v"] * result["r"]
+
+
+def failure_mechanism(result: Any) -> dict[str, Any] | None:
+    """Measured quantities that explain how a run of the paper's law failed.
+
+    Looks at the recorded signals before the failure: the closest approach to the target, whether
+    the vessel overtook it (the target passing from ahead to behind), the swing of the line of
+    sight ψ_r and its rate ψ̇_r (11), (45), the surge estimate λ̂1 (36) and how often the quantized
+    surge force was zero. Returns ``None`` for a run that ended ``ok``.
+    """
+    if result.status == "ok" or len(result) < 3:
+        return None
+    t = result.t
+    t_end = float(result.summary["t_end"])
+    R_e = result["R_e"]
+    i_min = int(np.argmin(R_e))
+    ahead = target_bearing_ahead(result)
+    crossings = np.flatnonzero((ahead[:-1] > 0) & (ahead[1:] <= 0))
+    t_over = float(t[crossings[0] + 1]) if crossings.size else None
+    psi_r = np.unwrap(result["psi_r"])
+    w = t >= t_end - 1.0
+    i10 = int(np.searchsorted(t, max(0.0, t[i_min] - 10.0)))
+    q_zero = float(np.mean(result["Q_tau_u"][i10:i_min + 1] == 0.0)) if i_min >= i10 else None
+    i5 = int(np.searchsorted(t, max(0.0, t[i_min] - 5.0)))
+    req = required_surge_thrust(result)
+    neg = np.flatnonzero((t >= 10.0) & (req < 0.0))
+    return {
+        "t_end": t_end,
+        "R_e_min": float(R_e[i_min]),
+        "t_R_e_min": float(t[i_min]),
+        "t_overtake": t_over,
+        "psi_r_swing_last_1s": float(np.ptp(psi_r[w])) if w.any() else None,
+        "max_abs_psi_r_dot": float(np.nanmax(np.abs(result["psi_r_dot"]))),
+        "max_abs_psi_e_last_1s": float(np.nanmax(np.abs(result["psi_e"][w]))) if w.any()
+        else None,
+        "lambda1_hat_at_R_e_min": float(result["lambda1_hat"][i_min]),
+        "lambda1_hat_0": float(result["lambda1_hat"][0]),
+        "frac_Q_tau_u_zero_10s_before": q_zero,
+        "max_abs_r_last_1s": float(np.nanmax(np.abs(result["r"][w]))) if w.any() else None,
+        "v_at_R_e_min": float(result["v"][i_min]),
+        "mean_u_e_5s_before": float(np.mean(result["u_e"][i5:i_min + 1])),
+        "t_required_thrust_negative": float(t[neg[0]]) if neg.size else None,
+        "u_at_R_e_min": float(result["u"][i_min]),
+    }

@@ -47,8 +47,17 @@ class Result:
     @classmethod
     def from_kernel(cls, config, rec, names, info, last_sig) -> Result:
         """Assemble a result from the kernel's record, info vector and last signals."""
-        from .simulate import (I_DETAIL, I_MAX_RN, I_NWIN, I_SAMPLES, I_STATUS, I_SUMSQ,
-                               I_T_END, I_TRANS_R, I_TRANS_U)
+        from .simulate import (
+            I_DETAIL,
+            I_MAX_RN,
+            I_NWIN,
+            I_SAMPLES,
+            I_STATUS,
+            I_SUMSQ,
+            I_T_END,
+            I_TRANS_R,
+            I_TRANS_U,
+        )
 
         status = C.STATUS_NAMES[int(info[I_STATUS])]
         detail = int(info[I_DETAIL])
@@ -126,10 +135,12 @@ class Result:
 
 
 def write_csv(path: Path, names: tuple[str, ...], data: np.ndarray) -> None:
-    """CSV with a header row; values with 10 significant digits (``%.10g``)."""
-    import pandas as pd
+    """CSV with a header row; every value written in its shortest round-trip form (exact)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
 
-    pd.DataFrame(data, columns=list(names)).to_csv(path, index=False, float_format="%.10g")
+    table = pa.table({n: np.ascontiguousarray(data[:, i]) for i, n in enumerate(names)})
+    pacsv.write_csv(table, path, pacsv.WriteOptions(quoting_style="none"))
 
 
 _WHY = {

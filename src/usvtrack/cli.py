@@ -1,0 +1,130 @@
+"""Command line: ``usvtrack config | run | paper | presets``.
+
+Exit status: 0 success; 1 a run finished with a non-``ok`` status (its outputs are written);
+2 bad input (one line on stderr naming the field, the value and what is allowed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .params import ConfigError
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        self.exit(2, f"usvtrack: error: {message} (see 'usvtrack {self._sub} --help')\n")
+
+    _sub = ""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {n}")
+    return n
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="usvtrack", description=__doc__.split("\n")[0])
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"usvtrack {__version__}")
+    sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
+
+    c = sub.add_parser("config", help="print a complete, commented scenario file for a preset")
+    c._sub = "config"
+    c.add_argument("preset", help="paper-I, paper-II, paper-III or paper-IV")
+    c.add_argument("--quantizer", default="hlq", choices=("hlq", "log", "none"),
+                   help="quantizer of both channels (default: hlq, the paper's)")
+
+    r = sub.add_parser("run", help="run one scenario file (or preset) and write its outputs")
+    r._sub = "run"
+    r.add_argument("config", help="scenario TOML file, or a preset name")
+    r.add_argument("--out", required=True, help="output directory")
+    r.add_argument("--log-every", type=_positive_int, default=None, metavar="N",
+                   help="record every N-th control sample (default: simulation.log_every)")
+    r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+    pp = sub.add_parser("paper", help="run the paper's four scenarios and write report.md")
+    pp._sub = "paper"
+    pp.add_argument("--out", required=True, help="output directory")
+    pp.add_argument("--csv-every", type=_positive_int, default=10, metavar="N",
+                    help="keep every N-th sample in each timeseries.csv (default 10; metrics "
+                    "and figures use every sample)")
+    pp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+    ls = sub.add_parser("presets", help="list the built-in presets")
+    ls._sub = "presets"
+    return p
+
+
+def _check_out(path: str) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ConfigError("--out", path, "must be a directory (a file of that name exists)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError("--out", path, f"cannot be created: {exc.strerror}") from None
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``usvtrack`` command; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        return _dispatch(args)
+    except ConfigError as exc:
+        print(f"usvtrack: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    from . import config as cfg
+
+    if args.cmd == "presets":
+        for name in cfg.PRESETS:
+            print(f"{name:<10} {cfg.preset(name).description}")
+        return 0
+    if args.cmd == "config":
+        if args.preset not in cfg.PRESETS:
+            raise ConfigError("preset", args.preset,
+                              f"unknown preset; known: {', '.join(cfg.PRESETS)}")
+        sys.stdout.write(cfg.dumps(cfg.paper_scenario(args.preset, quantizer=args.quantizer)))
+        return 0
+    if args.cmd == "run":
+        scenario = cfg.load_config(args.config)
+        out = _check_out(args.out)
+        from .simulate import simulate
+
+        result = simulate(scenario, log_every=args.log_every)
+        result.save(out)
+        if not args.no_figures:
+            from .plots import save_figures
+
+            save_figures(result, out)
+        s = result.summary
+        print(f"{scenario.name}: {s['status']} — {s['message']}")
+        rms = s["rms_R_e_last_50s"]
+        print(f"max R_n = {s['max_R_n']:.4f}, RMS R_e (last 50 s) = "
+              f"{'n/a' if rms is None else format(rms, '.4g')}, "
+              f"transmissions u/r = {s['transmissions_u']}/{s['transmissions_r']}; "
+              f"outputs in {out}")
+        return 0 if result.ok else 1
+    if args.cmd == "paper":
+        out = _check_out(args.out)
+        from .report import run_paper
+
+        run_paper(out, csv_every=args.csv_every, figures=not args.no_figures)
+        return 0
+    raise AssertionError(args.cmd)  # pragma: no cover

@@ -1,0 +1,254 @@
+"""Figures matching the paper's Figures 2–8. Plots only consume :class:`~usvtrack.Result` objects.
+
+Each ``plot_*`` function draws onto a new figure and returns it; :func:`save_figures` writes the
+full set for one run and :func:`save_overview` the four-scenario overlays of the paper report.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .funnel import b1 as b1_of_t  # noqa: E402
+from .result import Result  # noqa: E402
+
+__all__ = ["plot_trajectory", "plot_position_errors", "plot_velocity_errors", "plot_estimates",
+           "plot_forces", "save_figures", "save_overview", "FIGURES"]
+
+plt.rcParams.update({
+    "figure.dpi": 110,
+    "savefig.dpi": 130,
+    "font.size": 10,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "legend.fontsize": 9,
+    "lines.linewidth": 1.2,
+})
+
+_COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+
+
+def envelope(t: np.ndarray, y: np.ndarray, buckets: int = 2500) -> tuple[np.ndarray, np.ndarray]:
+    """Min/max decimation for drawing: per bucket of samples keep both extremes, in time order.
+
+    Every peak of ``y`` survives, so the drawn curve has the envelope of the full signal while
+    costing at most ``2·buckets + 2`` points.
+    """
+    n = t.size
+    if n <= 4 * buckets:
+        return t, y
+    m = -(-n // buckets)  # samples per bucket
+    pad = buckets * m - n
+    yp = np.concatenate([y, np.full(pad, y[-1])]).reshape(buckets, m)
+    base = np.arange(buckets) * m
+    i_lo = np.minimum(base + np.argmin(yp, axis=1), n - 1)
+    i_hi = np.minimum(base + np.argmax(yp, axis=1), n - 1)
+    idx = np.empty(2 * buckets + 2, dtype=np.int64)
+    idx[0] = 0
+    idx[1:-1:2] = np.minimum(i_lo, i_hi)
+    idx[2:-1:2] = np.maximum(i_lo, i_hi)
+    idx[-1] = n - 1
+    return t[idx], y[idx]
+
+
+def _line(ax, t, y, *args, **kw):
+    tt, yy = envelope(np.asarray(t), np.asarray(y))
+    return ax.plot(tt, yy, *args, **kw)
+
+
+def _label(r: Result) -> str:
+    return r.config.name if r.ok else f"{r.config.name} ({r.status} at {r.summary['t_end']:.1f} s)"
+
+
+def _mark_end(ax, r: Result, color) -> None:
+    if not r.ok:
+        ax.axvline(r.summary["t_end"], color=color, ls=":", lw=1)
+
+
+def plot_trajectory(results: Sequence[Result] | Result):
+    """Figure 2: the vessel's path in the x–y plane with the virtual target's."""
+    results = [results] if isinstance(results, Result) else list(results)
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    longest = max(results, key=lambda r: r.t[-1] if len(r) else 0.0)
+    for i, r in enumerate(results):
+        c = _COLORS[i % len(_COLORS)]
+        ax.plot(r["x"][::10], r["y"][::10], color=c, label=_label(r))
+        ax.plot(r["x"][:1], r["y"][:1], "o", color=c, ms=5)
+        if not r.ok and len(r):
+            ax.plot(r["x"][-1:], r["y"][-1:], "x", color=c, ms=8, mew=2)
+    ax.plot(longest["x_d"][::10], longest["y_d"][::10], color="k", ls=(0, (4, 3)), lw=1.4,
+            label="virtual target", zorder=5)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title("Trajectories in the x-y plane (o start, x end of a failed run)")
+    ax.legend(loc="best")
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.09, top=0.93)
+    return fig
+
+
+def plot_position_errors(results: Sequence[Result] | Result):
+    """Figure 3: ``R_e`` against the prescribed bound ``±b1(t)`` (linear and log scale), ``ψ_e``."""
+    results = [results] if isinstance(results, Result) else list(results)
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(7.2, 8.0), sharex=True,
+                                     gridspec_kw={"height_ratios": (1.2, 1.0, 1.0)})
+    T = max(r.config.simulation.T for r in results)
+    tt = np.linspace(0.0, T, 2001)
+    b = b1_of_t(tt, results[0].config.performance)
+    a1.plot(tt, b, "k--", lw=1.2, label="±b1(t)")
+    a1.plot(tt, -b, "k--", lw=1.2)
+    a2.semilogy(tt, b, "k--", lw=1.2, label="b1(t)")
+    for i, r in enumerate(results):
+        c = _COLORS[i % len(_COLORS)]
+        _line(a1, r.t, r["R_e"], color=c, label=_label(r))
+        tr, yr = envelope(r.t, r["R_e"])
+        a2.semilogy(tr, np.maximum(yr, 1e-9), color=c)
+        _line(a3, r.t, r["psi_e"], color=c)
+        for ax in (a1, a2, a3):
+            _mark_end(ax, r, c)
+    a1.set_ylabel("R_e [m]")
+    a1.set_title("Position error against the prescribed bound")
+    a1.legend(loc="upper right")
+    a2.set_ylabel("R_e [m] (log)")
+    a2.set_ylim(bottom=1e-6)
+    a3.set_ylabel("psi_e [rad]")
+    a3.set_xlabel("t [s]")
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.07, top=0.95, hspace=0.12)
+    return fig
+
+
+def plot_velocity_errors(results: Sequence[Result] | Result):
+    """Figure 4: velocity tracking errors ``u_e`` and ``r_e``."""
+    return _two_panel(results, ("u_e", "u_e [m/s]"), ("r_e", "r_e [rad/s]"),
+                      "Velocity tracking errors (surge, yaw)")
+
+
+def plot_estimates(results: Sequence[Result] | Result, which: str):
+    """Figures 5–7: adaptive estimates ``λ̂`` (``which="lambda"``), ``D̂`` or ``β̂``."""
+    names = {"lambda": ("lambda1_hat", "lambda2_hat"), "D": ("D1_hat", "D2_hat"),
+             "beta": ("beta1_hat", "beta2_hat")}[which]
+    return _two_panel(results, (names[0], names[0] + " [-]"), (names[1], names[1] + " [-]"),
+                      f"Adaptive estimates {names[0]}, {names[1]}")
+
+
+def _robust_ylim(ax, series) -> bool:
+    """Clip the y-range to the 0.2–99.8 % quantiles when a few samples (a blow-up at the end of
+    a failed run) would otherwise flatten everything else; returns True if it clipped."""
+    y = np.concatenate([np.asarray(s) for s in series if len(s)]) if series else np.empty(0)
+    if y.size < 100:
+        return False
+    lo, hi = np.percentile(y, [0.2, 99.8])
+    full_lo, full_hi = float(y.min()), float(y.max())
+    span = hi - lo
+    if span <= 0 or (full_hi - full_lo) < 3 * span:
+        return False
+    ax.set_ylim(lo - 0.15 * span, hi + 0.15 * span)
+    return True
+
+
+def _two_panel(results, top, bottom, title):
+    results = [results] if isinstance(results, Result) else list(results)
+    fig, axes = plt.subplots(2, 1, figsize=(7.2, 5.6), sharex=True)
+    clipped = False
+    for ax, (name, ylabel) in zip(axes, (top, bottom), strict=True):
+        for i, r in enumerate(results):
+            c = _COLORS[i % len(_COLORS)]
+            _line(ax, r.t, r[name], color=c, label=_label(r))
+            _mark_end(ax, r, c)
+        ax.set_ylabel(ylabel)
+        ax.legend(loc="upper right")
+        clipped |= _robust_ylim(ax, [r[name] for r in results])
+    axes[0].set_title(title + (" (y-range: 0.2-99.8 %)" if clipped else ""))
+    axes[1].set_xlabel("t [s]")
+    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.09, top=0.93, hspace=0.12)
+    return fig
+
+
+def _zoom_window(t: np.ndarray, q: np.ndarray, steps: int = 12) -> tuple[float, float]:
+    """A window from mid-run that holds about ``steps`` changes of the sent value."""
+    if t.size < 2:
+        return 0.0, 1.0
+    mid = np.searchsorted(t, 0.5 * t[-1])
+    ch = np.flatnonzero(q[mid + 1:] != q[mid:-1]) + mid + 1
+    if ch.size < 2:
+        return float(t[mid]), float(min(t[-1], t[mid] + 4.0))
+    a = max(mid, ch[0] - 1)
+    b = ch[min(steps, ch.size - 1)]
+    pad = max(1, (b - a) // 10)
+    return float(t[max(0, a - pad)]), float(t[min(t.size - 1, b + pad)])
+
+
+def plot_forces(r: Result):
+    """Figure 8: quantized and unquantized force and moment, with a zoom where steps show."""
+    fig, axes = plt.subplots(2, 2, figsize=(10.0, 6.4), gridspec_kw={"width_ratios": (2, 1)})
+    for row, (raw, q, unit) in enumerate((("tau_u", "Q_tau_u", "tau_u [-]"),
+                                          ("tau_r", "Q_tau_r", "tau_r [-]"))):
+        ax, az = axes[row]
+        z0, z1 = _zoom_window(r.t, r[q])
+        m = (r.t >= z0) & (r.t <= z1)
+        _line(ax, r.t, r[raw], color="0.55", lw=1.0, label=f"{raw} (controller)")
+        tq, yq = envelope(r.t, r[q])
+        ax.step(tq, yq, where="post", color="tab:blue", lw=0.9, label=f"Q({raw}) (sent)")
+        ax.axvspan(z0, z1, color="tab:orange", alpha=0.25, label="zoom window")
+        ax.set_ylabel(unit)
+        ax.legend(loc="upper right")
+        if len(r):
+            lo, hi = np.percentile(r[raw], [1, 99])
+            pad = 0.25 * (hi - lo + 1e-12)
+            ax.set_ylim(lo - pad, hi + pad)
+        az.plot(r.t[m], r[raw][m], color="0.55", lw=1.0)
+        az.step(r.t[m], r[q][m], where="post", color="tab:blue", lw=1.1)
+        az.set_title(f"zoom {z0:.2f}-{z1:.2f} s", fontsize=9)
+    axes[0][0].set_title(f"{r.config.name}: commands before and after the quantizer "
+                         "(y-range: 1-99 % of tau)", fontsize=10)
+    axes[1][0].set_xlabel("t [s]")
+    axes[1][1].set_xlabel("t [s]")
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.93, hspace=0.3, wspace=0.22)
+    return fig
+
+
+#: file name -> figure function of one result
+FIGURES = {
+    "fig2_trajectory.png": plot_trajectory,
+    "fig3_position_errors.png": plot_position_errors,
+    "fig4_velocity_errors.png": plot_velocity_errors,
+    "fig5_lambda_hat.png": lambda r: plot_estimates(r, "lambda"),
+    "fig6_D_hat.png": lambda r: plot_estimates(r, "D"),
+    "fig7_beta_hat.png": lambda r: plot_estimates(r, "beta"),
+    "fig8_forces.png": plot_forces,
+}
+
+
+def save_figures(result: Result, out: str | Path) -> list[Path]:
+    """Write Figures 2–8 of one run into ``out``; returns the paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fn in FIGURES.items():
+        fig = fn(result)
+        fig.savefig(out / name)
+        plt.close(fig)
+        paths.append(out / name)
+    return paths
+
+
+def save_overview(results: Sequence[Result], out: str | Path, prefix: str = "") -> list[Path]:
+    """Four-scenario overlays of Figures 2–7 (Figure 8 is per run)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fn in FIGURES.items():
+        if name.startswith("fig8"):
+            continue
+        fig = fn(results)
+        path = out / f"{prefix}{name}"
+        fig.savefig(path)
+        plt.close(fig)
+        paths.append(path)
+    return paths

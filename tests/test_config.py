@@ -1,0 +1,112 @@
+"""Scenario files: presets, round trip, and a clear one-line error for every kind of bad input."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import pytest
+
+import usvtrack
+from usvtrack import ConfigError, dumps, load_config, loads, paper_scenario
+from usvtrack.config import PRESETS
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_presets_round_trip(name):
+    s = paper_scenario(name)
+    text = dumps(s)
+    assert loads(text) == s
+    assert tomllib.loads(text)["controller"]["k2"] == 20.0
+
+
+def test_paper_preset_values():
+    s = paper_scenario("IV")
+    assert (s.initial.x, s.initial.y, s.initial.psi) == (-10.0, -10.0, 0.45)
+    assert s.disturbance.k_d == 0.04
+    c = s.controller
+    assert (c.k1, c.k2, c.k3, c.k4, c.c5, c.c6, c.c11, c.c12) == (0.01, 20, 5, 20, 0.1, 5,
+                                                                   0.001, 5)
+    assert (c.iota1, c.iota2, c.eps1, c.eps2) == (0.01, 0.01, 0.001, 0.001)
+    assert (s.quantizer_u.delta, s.quantizer_u.tau_min) == (0.01, 0.005)
+    assert s.target.R_d == 0.5 * math.pi / 180 and s.target.psi_d0 == 3 * math.pi / 180
+    assert (s.simulation.Ts, s.simulation.T) == (0.001, 200.0)
+    assert (s.performance.b0, s.performance.b_inf, s.performance.l) == (30.0, 0.05, 0.1)
+    assert paper_scenario("I") == paper_scenario("paper-I")
+
+
+def test_template_is_commented_and_complete():
+    text = dumps(paper_scenario("II"))
+    assert "# (22) gain on R_t" in text and "range (0, 1)" in text
+    data = tomllib.loads(text)
+    assert set(data) == {"scenario", "vessel", "target", "initial", "disturbance", "performance",
+                         "controller", "rbf", "quantizer", "simulation"}
+    assert len(data["rbf"]["centres"]) == 7
+
+
+def test_missing_keys_take_defaults():
+    s = loads('[initial]\nx = -3.0\n[quantizer.u]\nkind = "none"\n')
+    assert s.initial.x == -3.0 and s.initial.y == -5.0
+    assert s.quantizer_u.kind == "none" and s.quantizer_r.kind == "hlq"
+
+
+BAD = [
+    ("[controller]\nk1 = -1.0\n", "controller.k1", "> 0"),
+    ("[controller]\nk1 = \"big\"\n", "controller.k1", "must be a number"),
+    ("[controller]\nk1 = true\n", "controller.k1", "must be a number"),
+    ("[controller]\nkk = 1.0\n", "controller.kk", "unknown key"),
+    ("[controller]\nname = \"pid\"\n", "controller.name", "unknown controller"),
+    ("[vessel]\nm11 = 0.0\n", "vessel.m11", "> 0"),
+    ("[vessel]\nd_u = -0.1\n", "vessel.d_u", ">= 0"),
+    ("[quantizer.u]\ndelta = 1.5\n", "quantizer.u.delta", "< 1"),
+    ("[quantizer.r]\ndelta = 0.0\n", "quantizer.r.delta", "> 0"),
+    ("[quantizer.u]\nkind = \"uniform\"\n", "quantizer.u.kind", "unknown quantizer"),
+    ("[quantizer.u]\nkind = \"none\"\ndelta = 0.1\n", "quantizer.u.delta", "unknown key"),
+    ("[quantizer.x]\n", "quantizer.x", "unknown key"),
+    ("[performance]\nb0 = 5.0\n", "performance.b0", "R_e(0)"),
+    ("[performance]\nb_inf = 40.0\n", "performance.b_inf", "<= performance.b0"),
+    ("[initial]\nx = -50.0\n", "performance.b0", "b1(0) > R_e(0)"),
+    ("[simulation]\nTs = 0.0\n", "simulation.Ts", "> 0"),
+    ("[simulation]\nT = 0.0001\n", "simulation.T", ">= simulation.Ts"),
+    ("[simulation]\nlog_every = 0\n", "simulation.log_every", "integer >= 1"),
+    ("[simulation]\nlog_every = 1.5\n", "simulation.log_every", "integer"),
+    ("[rbf]\nwidths = [1.0]\n", "rbf.widths", "one width per centre"),
+    ("[rbf]\ncentres = [[0.0, 0.0]]\nwidths = [1.0]\n", "rbf.centres[0]", "3 numbers"),
+    ("[rbf]\ncentres = [[0.0, 0.0, 0.0]]\nwidths = [-1.0]\n", "rbf.widths[0]", "> 0"),
+    ("[extra]\na = 1\n", "extra", "unknown section"),
+    ("[initial]\nx = inf\n", "initial.x", "finite"),
+    ("initial = 3\n", "initial", "must be a table"),
+    ("[initial\nx = 1\n", "(file)", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text, field, allowed", BAD)
+def test_bad_values_name_field_and_range(text, field, allowed):
+    with pytest.raises(ConfigError) as err:
+        loads(text)
+    msg = str(err.value)
+    assert msg.startswith(field), msg
+    assert allowed in msg, msg
+    assert "\n" not in msg
+
+
+def test_load_config_path_and_preset(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text(dumps(paper_scenario("III")))
+    assert load_config(p) == paper_scenario("III")
+    assert load_config("paper-II") == paper_scenario("II")
+    with pytest.raises(ConfigError, match="no such file"):
+        load_config(tmp_path / "missing.toml")
+
+
+def test_params_are_frozen():
+    s = paper_scenario("I")
+    with pytest.raises(AttributeError):
+        s.controller.k1 = 3.0  # type: ignore[misc]
+    with pytest.raises(ConfigError, match="controller.k2"):
+        s.controller.replace(k2=-1.0)
+
+
+def test_api_surface():
+    for name in ("simulate", "paper_scenario", "load_config", "quantize", "Result"):
+        assert hasattr(usvtrack, name)
