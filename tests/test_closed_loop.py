@@ -10,7 +10,7 @@ import pytest
 
 import usvtrack
 from usvtrack.controllers import PaperController
-from usvtrack.quantizer import HysteresisLogQuantizer, quantizer_step
+from usvtrack.quantizer import HysteresisLogQuantizer, quantizer_init, quantizer_step
 from usvtrack.simulate import kernel_args, rk4_step
 
 
@@ -26,12 +26,12 @@ def test_state_machine_loop_equals_compiled_loop():
     res = usvtrack.simulate(cfg)
     ctrl = PaperController(cfg.controller, cfg.vessel, cfg.target, cfg.performance, cfg.rbf)
     args = kernel_args(cfg)
-    xs = args[0].copy()
-    pv, pt, pd = args[1], args[2], args[3]
-    pqu, pqr = args[8], args[9]
+    xs = args.xs0.copy()
+    pv, pt, pd = args.pv, args.pt, args.pd
+    pqu, pqr = args.pqu, args.pqr
     Ts = cfg.simulation.Ts
     cs = ctrl.init(0.0, xs)
-    ku, su, kr, sr = 0, 1, 0, 1
+    qs_u, qs_r = quantizer_init(pqu), quantizer_init(pqr)
     scratch = [np.empty(9) for _ in range(5)]
     for k in range(len(res)):
         t = k * Ts
@@ -41,8 +41,8 @@ def test_state_machine_loop_equals_compiled_loop():
         assert status == "ok"
         assert res["tau_u"][k] == tau_u and res["tau_r"][k] == tau_r
         assert res["R_e"][k] == sig["R_e"] and res["psi_e"][k] == sig["psi_e"]
-        Qu, ku, su = quantizer_step(tau_u, ku, su, pqu)
-        Qr, kr, sr = quantizer_step(tau_r, kr, sr, pqr)
+        Qu, qs_u = quantizer_step(tau_u, qs_u, pqu)
+        Qr, qs_r = quantizer_step(tau_r, qs_r, pqr)
         assert res["Q_tau_u"][k] == Qu and res["Q_tau_r"][k] == Qr
         rk4_step(t, Ts, xs, Qu, Qr, pv, pt, pd, *scratch)
         cs = nxt

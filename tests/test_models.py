@@ -31,9 +31,9 @@ def test_energy_rate_is_minus_damping_power(u, v, r, psi):
 
 
 def _integrate(xs, h, n, Qu=0.0, Qr=0.0, k_d=0.0, target=None):
-    pv = VP.to_array()
-    pt = (target or TargetParams()).to_array()
-    pd = DisturbanceParams(k_d=k_d).to_array()
+    pv = VP.kernel_params()
+    pt = (target or TargetParams()).kernel_params()
+    pd = DisturbanceParams(k_d=k_d).kernel_params()
     xs = np.array(xs, dtype=float)
     scratch = [np.empty(9) for _ in range(5)]
     out = [xs.copy()]
@@ -102,7 +102,7 @@ def test_psi_r_dot_matches_numerical_derivative():
 
     psi_r, rate = [], []
     for s in traj:
-        xd, yd, Rd = target_rhs(s[8], tp.to_array())
+        xd, yd, Rd = target_rhs(s[8], tp.kernel_params())
         e = tracking_errors(s[0], s[1], s[2], s[3], s[4], s[6], s[7], s[8], xd, yd, Rd)
         psi_r.append(e[3])
         rate.append(e[5])
@@ -116,14 +116,46 @@ def test_azimuth_at_zero_distance_is_target_heading():
     assert math.isclose(e[4], 0.4)
 
 
+def test_error_trig_matches_angles():
+    e = tracking_errors(-5.0, -5.0, 0.45, 0.3, 0.1, 0.5, 0.0, 0.05, 0.5, 0.02, 0.01)
+    psi_r, psi_e = e[3], e[4]
+    np.testing.assert_allclose(e[6:], [math.cos(psi_r), math.sin(psi_r), math.cos(psi_e),
+                                       math.sin(psi_e)], rtol=1e-14, atol=1e-15)
+
+
 @settings(max_examples=100, deadline=None)
 @given(vel, vel, vel)
 def test_rbf_compiled_equals_reference(u, v, r):
+    """Direct sum (7)-(8), its compiled form, and the two-exponential lattice rewrite agree."""
     p = RBFParams()
-    h = rbf_norm(u, v, r, p.centre_array, p.inv_two_sigma2)
-    assert math.isclose(h, float(feature_norm(np.array([u, v, r]), p)), rel_tol=1e-12,
-                        abs_tol=1e-300)
-    assert 0.0 < h <= math.sqrt(p.m)
+    ref = float(feature_norm(np.array([u, v, r]), p))
+    generic = rbf_norm(u, v, r, p.centre_array, p.inv_two_sigma2, np.zeros(1))
+    lattice = rbf_norm(u, v, r, p.centre_array, p.inv_two_sigma2, p.lattice)
+    assert p.lattice[0] == 1.0
+    assert math.isclose(generic, ref, rel_tol=1e-13, abs_tol=1e-300)
+    assert math.isclose(lattice, ref, rel_tol=1e-12, abs_tol=1e-300)
+    assert 0.0 < lattice <= math.sqrt(p.m)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(-40.0, 40.0), st.floats(-40.0, 40.0), st.floats(-200.0, 200.0),
+       st.integers(1, 12), st.floats(0.05, 3.0), st.floats(0.2, 2.0))
+def test_rbf_lattice_far_from_centres(u, v, r, m, spacing, width):
+    """The lattice form neither overflows nor loses accuracy far outside the centres."""
+    centres = tuple(tuple(spacing * (j - m / 2) * x for x in (1.0, -0.5, 0.25))
+                    for j in range(m))
+    p = RBFParams(centres=centres, widths=(width,) * m)
+    ref = float(feature_norm(np.array([u, v, r]), p))
+    got = rbf_norm(u, v, r, p.centre_array, p.inv_two_sigma2, p.lattice)
+    assert math.isfinite(got)
+    assert math.isclose(got, ref, rel_tol=1e-9, abs_tol=1e-150)
+
+
+def test_rbf_irregular_centres_use_direct_sum():
+    p = RBFParams(centres=((0, 0, 0), (1, 0, 0), (3, 0, 0)), widths=(1.0, 1.0, 1.0))
+    assert p.lattice[0] == 0.0
+    p2 = RBFParams(centres=((0, 0, 0), (1, 0, 0)), widths=(1.0, 2.0))
+    assert p2.lattice[0] == 0.0
 
 
 def test_rbf_paper_preset():

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
 from . import funnel, vessel
+from ._jit import kernel
 from .params import Params, param
 from .rbf import rbf_norm
 from .reference import target_rhs, tracking_errors
@@ -102,7 +102,7 @@ class PaperControllerParams(Params):
 # ------------------------------------------------------------------------------------------------
 # compiled per-sample equations
 # ------------------------------------------------------------------------------------------------
-@njit(cache=True)
+@kernel
 def _virtual_controls(t, xs, pc, pv, pt, pf):
     """Errors, transform and virtual laws (22), (45) at time ``t``.
 
@@ -112,14 +112,10 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
     x, y, psi, u, v = xs[0], xs[1], xs[2], xs[3], xs[4]
     x_d, y_d, psi_d = xs[6], xs[7], xs[8]
     xd_dot, yd_dot, R_d = target_rhs(psi_d, pt)  # (9)
-    x_e, y_e, R_e, psi_r, psi_e, psi_r_dot = tracking_errors(
+    (x_e, y_e, R_e, psi_r, psi_e, psi_r_dot, cos_r, sin_r, cos_e, sin_e) = tracking_errors(
         x, y, psi, u, v, x_d, y_d, psi_d, xd_dot, yd_dot, R_d)
     b1, b1_dot = funnel.performance_bound(t, pf)
     ok, R_n, R_t, Gamma_R = funnel.transform(R_e, b1)  # (16)-(19)
-    cos_e = math.cos(psi_e)
-    sin_e = math.sin(psi_e)
-    cos_r = math.cos(psi_r)
-    sin_r = math.sin(psi_r)
     if not ok:
         return (PP_VIOLATED, D_RN, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e,
                 sin_e, math.nan, math.nan)
@@ -134,7 +130,7 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
             alpha_u, alpha_r)
 
 
-@njit(cache=True)
+@kernel
 def paper_init(t, xs, pc, pv, pt, pf, cs):
     """Initial controller state into ``cs``: ``u_c(0) = α_u(0)`` (24), ``r_c(0) = α_r(0)`` (47).
 
@@ -152,8 +148,8 @@ def paper_init(t, xs, pc, pv, pt, pf, cs):
     return res[0], res[1]
 
 
-@njit(cache=True)
-def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2, sig, cs_next):
+@kernel
+def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2, lattice, sig, cs_next):
     """One control sample of the paper's law.
 
     Reads plant+target state ``xs`` and controller state ``cs`` at time ``t``; writes the
@@ -192,7 +188,7 @@ def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2, sig, cs_next):
     rc_dot = (alpha_r - r_c) / pc[IOTA2]  # (47)
     u_e = u_c - u  # dynamic surface: u_c replaces alpha_u
     r_e = r_c - r
-    h = rbf_norm(u, v, r, centres, inv2s2)  # (7)-(8)
+    h = rbf_norm(u, v, r, centres, inv2s2, lattice)  # (7)-(8)
 
     # surge channel (31)-(36)
     eta_t = uc_dot - (m22 / m11) * v * r + Gamma_R * R_t * cos_e
@@ -249,12 +245,13 @@ class PaperController:
 
     def __init__(self, params, vessel_params, target_params, performance, rbf_params) -> None:
         self.params = params
-        self._pc = params.to_array()
-        self._pv = vessel_params.to_array()
-        self._pt = target_params.to_array()
-        self._pf = performance.to_array()
+        self._pc = params.kernel_params()
+        self._pv = vessel_params.kernel_params()
+        self._pt = target_params.kernel_params()
+        self._pf = performance.kernel_params()
         self._centres = rbf_params.centre_array
         self._inv2s2 = rbf_params.inv_two_sigma2
+        self._lattice = rbf_params.lattice
 
     def init(self, t: float, xs: np.ndarray) -> np.ndarray:
         """Controller state at time ``t`` for plant+target state ``xs`` (9 values)."""
@@ -273,7 +270,8 @@ class PaperController:
         nxt = np.array(cs, dtype=np.float64)
         status, _detail, tau_u, tau_r = paper_step(
             float(t), float(Ts), np.asarray(xs, dtype=np.float64), np.asarray(cs, np.float64),
-            self._pc, self._pv, self._pt, self._pf, self._centres, self._inv2s2, sig, nxt)
+            self._pc, self._pv, self._pt, self._pf, self._centres, self._inv2s2, self._lattice, sig,
+            nxt)
         return (tau_u, tau_r), nxt, dict(zip(SIGNAL_NAMES, sig, strict=True)), STATUS_NAMES[status]
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import kernel
 from .params import Params, param
 
 __all__ = ["DisturbanceParams", "disturbance_forces", "forces"]
@@ -28,11 +28,16 @@ class DisturbanceParams(Params):
         return np.array([self.k_d, self.omega], dtype=np.float64)
 
 
-@njit(cache=True)
+@kernel
 def disturbance_forces(t, p):
     """(73): returns ``(τ_wu, τ_wv, τ_wr)`` at time ``t``."""
-    s = np.sin(p[OMEGA] * t)
-    return p[K_D] * s, p[K_D] * np.cos(p[OMEGA] * t), p[K_D] * s
+    return disturbance_forces_cs(np.cos(p[OMEGA] * t), np.sin(p[OMEGA] * t), p)
+
+
+@kernel
+def disturbance_forces_cs(c, s, p):
+    """(73) from ``c = cos ω t``, ``s = sin ω t``."""
+    return p[K_D] * s, p[K_D] * c, p[K_D] * s
 
 
 def forces(t: np.ndarray | float, params: DisturbanceParams) -> np.ndarray:

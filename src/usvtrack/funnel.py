@@ -11,8 +11,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import kernel
 from .params import ConfigError, Params, param
 
 __all__ = ["PerformanceParams", "b1", "b1_dot", "transform", "performance_bound"]
@@ -40,14 +40,14 @@ class PerformanceParams(Params):
         return np.array([self.b0, self.b_inf, self.l], dtype=np.float64)
 
 
-@njit(cache=True)
+@kernel
 def performance_bound(t, p):
     """Returns ``(b1(t), ḃ1(t))``."""
     e = math.exp(-p[L] * t)
     return (p[B0] - p[B_INF]) * e + p[B_INF], -p[L] * (p[B0] - p[B_INF]) * e
 
 
-@njit(cache=True)
+@kernel
 def transform(R_e, b):
     """Tangent transform (16)–(19). Returns ``(ok, R_n, R_t, Γ_R)``; ``ok`` is False if R_n ≥ 1."""
     R_n = R_e / b  # (16)

@@ -173,6 +173,18 @@ class Params:
             raise
         return obj
 
+    def kernel_params(self) -> tuple[float, ...]:
+        """The parameters in the layout of the compiled kernels, as a tuple of floats.
+
+        Kernels take tuples rather than arrays: a tuple is a plain value to the compiler, so
+        passing it to a per-sample function costs no reference counting.
+        """
+        return tuple(float(x) for x in self.to_array())
+
+    def to_array(self):  # pragma: no cover - overridden by every kernel-facing subclass
+        """The parameters in kernel layout as an array."""
+        raise NotImplementedError
+
     def to_dict(self) -> dict[str, Any]:
         """The configurable fields as a plain dict (tuples become lists)."""
         out: dict[str, Any] = {}

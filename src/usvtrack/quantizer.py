@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
+from ._jit import kernel
 from .params import Params, param
 
 __all__ = [
@@ -43,13 +43,13 @@ _DELTA = dict(lo=0.0, hi=1.0, lo_open=True, hi_open=True,
 _TAU_MIN = dict(lo=0.0, lo_open=True, doc="smallest nonzero level tau_min > 0")
 
 
-@njit(cache=True)
+@kernel
 def _tau_i(i, delta, tau_min):
     """Level ``τ_i = ρ^(1−i) τ_min = ((1+δ)/(1−δ))^(i−1) τ_min``, i ≥ 1."""
     return tau_min * ((1.0 + delta) / (1.0 - delta)) ** (i - 1)
 
 
-@njit(cache=True)
+@kernel
 def hlq_level(k, delta, tau_min):
     """Output magnitude ``L_k`` of HLQ level ``k``."""
     if k <= 0:
@@ -59,7 +59,7 @@ def hlq_level(k, delta, tau_min):
     return t if k % 2 == 1 else t * (1.0 + delta)
 
 
-@njit(cache=True)
+@kernel
 def hlq_up(k, delta, tau_min):
     """Rising threshold of level ``k`` ≥ 1: ``τ_i`` (k = 2i−1) or ``τ_i/(1−δ)`` (k = 2i)."""
     i = (k + 1) // 2
@@ -67,7 +67,7 @@ def hlq_up(k, delta, tau_min):
     return t if k % 2 == 1 else t / (1.0 - delta)
 
 
-@njit(cache=True)
+@kernel
 def _rising_target(a, delta, tau_min):
     """``max{j ≥ 0 : up_j < a}``: the level a rising input ends on."""
     if not a > tau_min:
@@ -84,7 +84,7 @@ def _rising_target(a, delta, tau_min):
     return j
 
 
-@njit(cache=True)
+@kernel
 def hlq_step(tau, k, s, delta, tau_min):
     """One HLQ update. Returns ``(Q, k, s)`` from input ``tau`` and memory ``(k, s)``."""
     a = abs(tau)
@@ -105,12 +105,15 @@ def hlq_step(tau, k, s, delta, tau_min):
     return s * hlq_level(k, delta, tau_min), k, s
 
 
-@njit(cache=True)
+@kernel
 def log_quantize(tau, delta, tau_min):
-    """Static logarithmic quantizer: ``τ_i sgn τ`` for ``τ_i/(1+δ) < |τ| ≤ τ_i/(1−δ)``, else 0."""
+    """Static logarithmic quantizer: ``τ_i sgn τ`` for ``τ_i/(1+δ) < |τ| ≤ τ_i/(1−δ)``, else 0.
+
+    Returns ``(Q, i)`` with ``i`` the level index (0 for a zero output).
+    """
     a = abs(tau)
     if not a > tau_min / (1.0 + delta):
-        return 0.0
+        return 0.0, 0
     g = math.log((1.0 + delta) / (1.0 - delta))
     i = int(math.floor(math.log(a * (1.0 + delta) / tau_min) / g)) + 1
     if i < 1:
@@ -120,28 +123,79 @@ def log_quantize(tau, delta, tau_min):
     while i > 1 and not _tau_i(i, delta, tau_min) / (1.0 + delta) < a:
         i -= 1
     t = _tau_i(i, delta, tau_min)
-    return t if tau > 0.0 else -t
+    return (t if tau > 0.0 else -t), i
 
 
-@njit(cache=True)
-def quantizer_step(tau, k, s, p):
-    """Dispatch on the kernel parameter array ``p = [kind, delta, tau_min]``; returns (Q, k, s)."""
+# ---- quantizer state: (k, s, Q, lo, hi, lo_closed) --------------------------------------------
+# k, s: level index and sign (the HLQ's memory); Q: current output; (lo, hi]: the band of |τ| over
+# which the output holds ([lo, hi] if lo_closed). The band is a cache of thresholds that follow
+# from k: inside it no threshold needs computing; outputs are the same as without it.
+QS_K, QS_S, QS_Q, QS_LO, QS_HI, QS_LO_CLOSED = range(6)
+N_QSTATE = 6
+
+
+@kernel
+def _hlq_band(k, delta, tau_min):
+    """``(lo, hi, lo_closed)`` over which HLQ level ``k`` holds: down_k < |τ| ≤ up_(k+1)."""
+    if k == 0:
+        return -1.0, tau_min, 0.0
+    if k == 1:
+        return tau_min / (1.0 + delta), hlq_up(2, delta, tau_min), 1.0
+    return hlq_up(k - 1, delta, tau_min), hlq_up(k + 1, delta, tau_min), 0.0
+
+
+@kernel
+def quantizer_init(p):
+    """The zero state (output 0, level 0) for kernel parameters ``p``."""
     kind = int(p[Q_KIND])
     if kind == KIND_HLQ:
-        return hlq_step(tau, k, s, p[Q_DELTA], p[Q_TAU_MIN])
-    if kind == KIND_LOG:
-        return log_quantize(tau, p[Q_DELTA], p[Q_TAU_MIN]), k, s
-    return tau, k, s
+        hi = p[Q_TAU_MIN]
+    elif kind == KIND_LOG:
+        hi = p[Q_TAU_MIN] / (1.0 + p[Q_DELTA])
+    else:
+        hi = -1.0  # no band: the identity is evaluated every sample
+    return (0.0, 1.0, 0.0, -1.0, hi, 0.0)
 
 
-@njit(cache=True)
+@kernel
+def quantizer_step(tau, qs, p):
+    """Quantize one sample. Returns ``(Q(τ), next state)``; ``qs`` has the layout ``QS_*``.
+
+    ``p = (kind, delta, tau_min)`` selects the HLQ, the static log quantizer or the identity.
+    """
+    kind = int(p[Q_KIND])
+    if kind == KIND_NONE:
+        return tau, (qs[0], qs[1], tau, qs[3], qs[4], qs[5])
+    a = abs(tau)
+    sg = 1 if tau > 0.0 else (-1 if tau < 0.0 else 0)
+    k = int(qs[QS_K])
+    s = int(qs[QS_S])
+    if a <= qs[QS_HI] and (a > qs[QS_LO] or (qs[QS_LO_CLOSED] != 0.0 and a == qs[QS_LO])):
+        if k == 0 or sg == s:
+            return qs[QS_Q], qs  # inside the band: the output holds
+    delta = p[Q_DELTA]
+    tau_min = p[Q_TAU_MIN]
+    if kind == KIND_HLQ:
+        q, k, s = hlq_step(tau, k, s, delta, tau_min)
+        lo, hi, closed = _hlq_band(k, delta, tau_min)
+    else:
+        q, k = log_quantize(tau, delta, tau_min)
+        s = sg if sg != 0 else s
+        if k == 0:
+            lo, hi, closed = -1.0, tau_min / (1.0 + delta), 0.0
+        else:
+            lo = _tau_i(k, delta, tau_min) / (1.0 + delta)
+            hi = _tau_i(k + 1, delta, tau_min) / (1.0 + delta)
+            closed = 0.0
+    return q, (float(k), float(s), q, lo, hi, closed)
+
+
+@kernel
 def _run(samples, p):
     out = np.empty_like(samples)
-    k = 0
-    s = 1
+    qs = quantizer_init(p)
     for n in range(samples.shape[0]):
-        q, k, s = quantizer_step(samples[n], k, s, p)
-        out[n] = q
+        out[n], qs = quantizer_step(samples[n], qs, p)
     return out
 
 
@@ -159,7 +213,7 @@ class _QuantizerBase:
         x = np.ascontiguousarray(np.asarray(samples, dtype=np.float64).ravel())
         if not np.all(np.isfinite(x)):
             raise ValueError("samples must be finite")
-        return _run(x, self.to_array())
+        return _run(x, self.kernel_params())
 
 
 @dataclass(frozen=True)

@@ -11,8 +11,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import kernel
 from .params import ConfigError, Params, param
 
 __all__ = ["RBFParams", "rbf_norm", "feature_norm"]
@@ -65,15 +65,43 @@ class RBFParams(Params):
         return np.array(self.centres, dtype=np.float64).reshape(-1, 3)
 
     @property
+    def lattice(self) -> np.ndarray:
+        """Kernel form of an evenly spaced, single-width network (flag 0 if it is not one).
+
+        Layout: ``[flag, m, c_0 (3), s (3), 1/σ², ‖s‖², R_0 … R_(m−2)]`` with
+        ``R_k = exp(−(2k+1)‖s‖²/σ²)`` (see :func:`rbf_norm_lattice`).
+        """
+        c = self.centre_array
+        w = np.array(self.widths)
+        m = self.m
+        step = c[1] - c[0] if m > 1 else np.zeros(3)
+        even = m == 1 or np.allclose(np.diff(c, axis=0), step, rtol=0.0,
+                                     atol=1e-12 * (1.0 + np.abs(c).max()))
+        if not (even and np.all(w == w[0])):
+            return np.zeros(1)
+        inv_s2 = 1.0 / (w[0] * w[0])
+        ss = float(step @ step)
+        k = np.arange(m - 1)
+        return np.concatenate([[1.0, m], c[0], step, [inv_s2, ss],
+                               np.exp(-(2 * k + 1) * ss * inv_s2)])
+
+    @property
     def inv_two_sigma2(self) -> np.ndarray:
         """``1/(2 σ_j²)`` per node, the kernel's form of the widths."""
         w = np.array(self.widths, dtype=np.float64)
         return 1.0 / (2.0 * w * w)
 
 
-@njit(cache=True)
-def rbf_norm(u, v, r, centres, inv_two_sigma2):
-    """``h = ‖h(ν)‖`` for ν = [u, v, r]: ``sqrt(Σ_j exp(−2‖ν − c_j‖²/(2σ_j²)))`` (8)."""
+@kernel
+def rbf_norm(u, v, r, centres, inv_two_sigma2, lattice):
+    """``h = ‖h(ν)‖`` for ν = [u, v, r]: ``sqrt(Σ_j exp(−2‖ν − c_j‖²/(2σ_j²)))`` (8).
+
+    ``lattice`` is :attr:`RBFParams.lattice`; when its flag is set the centres are evenly spaced
+    on a line with one width and :func:`rbf_norm_lattice` computes the same sum with two
+    exponentials instead of ``m``.
+    """
+    if lattice[0] != 0.0:
+        return rbf_norm_lattice(u, v, r, lattice)
     acc = 0.0
     for j in range(centres.shape[0]):
         du = u - centres[j, 0]
@@ -82,6 +110,50 @@ def rbf_norm(u, v, r, centres, inv_two_sigma2):
         hj = math.exp(-(du * du + dv * dv + dr * dr) * inv_two_sigma2[j])  # (7)
         acc += hj * hj
     return math.sqrt(acc)
+
+
+@kernel
+def rbf_norm_lattice(u, v, r, lat):
+    """Exact rewrite of (8) for centres ``c_j = c_0 + j s`` (j = 0 … m−1), one width σ.
+
+    With ``w = ν − c_(j*)`` for the centre ``j*`` nearest to ν's projection on the line and
+    ``k = j − j*``: ``‖ν − c_j‖² = ‖w‖² − 2k w·s + k²‖s‖²``, so
+    ``h² = Σ_j exp(−‖ν − c_j‖²/σ²) = A Σ_k T_k`` with ``A = exp(−‖w‖²/σ²)`` and
+    ``T_k = B^k C_k``, ``B = exp(2 w·s/σ²)``, ``C_k = exp(−k²a)``, ``a = ‖s‖²/σ²``. The terms are
+    built by ratios, ``T_(k+1) = T_k · B · R_k`` with constants ``R_k = exp(−(2k+1)a)`` (and
+    ``1/B`` downwards). Since ``j*`` is the nearest centre, ``|2 w·s/σ²| ≤ a`` inside the lattice
+    (and outside it the far side only decays), so every ratio is at most 1: the terms shrink
+    from ``T_0 = 1`` and nothing overflows.
+    """
+    m = int(lat[1])
+    inv_s2 = lat[8]
+    ss = lat[9]
+    pu = u - lat[2]
+    pv = v - lat[3]
+    pr = r - lat[4]
+    proj = (pu * lat[5] + pv * lat[6] + pr * lat[7]) / ss if ss > 0.0 else 0.0
+    js = int(math.floor(proj + 0.5))
+    if js < 0:
+        js = 0
+    elif js > m - 1:
+        js = m - 1
+    wu = pu - js * lat[5]
+    wv = pv - js * lat[6]
+    wr = pr - js * lat[7]
+    A = math.exp(-(wu * wu + wv * wv + wr * wr) * inv_s2)
+    ws = (wu * lat[5] + wv * lat[6] + wr * lat[7]) * 2.0 * inv_s2
+    B = math.exp(ws)
+    acc = 1.0  # T_0
+    term = 1.0
+    for k in range(m - 1 - js):  # T_1, T_2, … towards the last centre
+        term *= B * lat[10 + k]
+        acc += term
+    Binv = 1.0 / B
+    term = 1.0
+    for k in range(js):  # T_-1, T_-2, … towards the first centre
+        term *= Binv * lat[10 + k]
+        acc += term
+    return math.sqrt(A * acc)
 
 
 def feature_norm(nu: np.ndarray, params: RBFParams) -> np.ndarray:

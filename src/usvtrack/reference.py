@@ -11,8 +11,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import kernel
 from .params import Params, param
 
 __all__ = ["TargetParams", "target_rhs", "target_state", "tracking_errors", "wrap_angle"]
@@ -43,11 +43,15 @@ class TargetParams(Params):
         return np.array([self.x_d0, self.y_d0, self.psi_d0])
 
 
-@njit(cache=True)
+@kernel
 def target_rhs(psi_d, p):
     """Right-hand side of (9) (with ``cos ψ_d``, SPEC correction); returns ``(ẋ_d, ẏ_d, ψ̇_d)``."""
-    c = np.cos(psi_d)
-    s = np.sin(psi_d)
+    return target_rhs_cs(np.cos(psi_d), np.sin(psi_d), p)
+
+
+@kernel
+def target_rhs_cs(c, s, p):
+    """:func:`target_rhs` with ``c = cos ψ_d``, ``s = sin ψ_d``."""
     return p[U_D] * c - p[V_D] * s, p[U_D] * s + p[V_D] * c, p[R_D]
 
 
@@ -67,19 +71,21 @@ def target_state(t: np.ndarray | float, params: TargetParams) -> np.ndarray:
     return np.stack([x, y, psi], axis=-1)
 
 
-@njit(cache=True)
+@kernel
 def wrap_angle(a):
     """Wrap an angle into (−π, π]."""
     two_pi = 2.0 * math.pi
     return a - two_pi * math.ceil((a - math.pi) / two_pi)
 
 
-@njit(cache=True)
+@kernel
 def tracking_errors(x, y, psi, u, v, x_d, y_d, psi_d, xd_dot, yd_dot, R_d):
     """Errors (10)–(11) and their rates (14), (42).
 
-    Returns ``(x_e, y_e, R_e, psi_r, psi_e, psi_r_dot)``. For ``R_e = 0`` the azimuth is the
-    target's heading and its rate the target's yaw rate (Remark 3).
+    Returns ``(x_e, y_e, R_e, psi_r, psi_e, psi_r_dot, cos ψ_r, sin ψ_r, cos ψ_e, sin ψ_e)``.
+    For ``R_e = 0`` the azimuth is the target's heading and its rate the target's yaw rate
+    (Remark 3). The sines and cosines follow from (13), ``x_e = R_e cos ψ_r``,
+    ``y_e = R_e sin ψ_r``, and the angle-difference formulas (a wrap by 2π changes neither).
     """
     x_e = x_d - x  # (10)
     y_e = y_d - y
@@ -91,8 +97,14 @@ def tracking_errors(x, y, psi, u, v, x_d, y_d, psi_d, xd_dot, yd_dot, R_d):
     if R_e > 0.0:
         psi_r = math.atan2(y_e, x_e)  # equals (11) for x_e != 0
         psi_r_dot = (x_e * ye_dot - y_e * xe_dot) / (R_e * R_e)
+        cos_r = x_e / R_e  # (13)
+        sin_r = y_e / R_e
     else:
         psi_r = psi_d  # Remark 3
         psi_r_dot = R_d
+        cos_r = math.cos(psi_d)
+        sin_r = math.sin(psi_d)
     psi_e = wrap_angle(psi_r - psi)
-    return x_e, y_e, R_e, psi_r, psi_e, psi_r_dot
+    cos_e = cos_r * c + sin_r * s  # cos(ψ_r − ψ)
+    sin_e = sin_r * c - cos_r * s  # sin(ψ_r − ψ)
+    return x_e, y_e, R_e, psi_r, psi_e, psi_r_dot, cos_r, sin_r, cos_e, sin_e

@@ -14,18 +14,20 @@ recorded before it is kept.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from . import controllers as C
+from ._jit import kernel
+from ._trig import rotate
 from .config import Scenario
 from .controllers import paper_init, paper_step
-from .disturbance import disturbance_forces
-from .quantizer import quantizer_step
-from .reference import target_rhs
+from .disturbance import OMEGA, disturbance_forces, disturbance_forces_cs
+from .quantizer import quantizer_init, quantizer_step
+from .reference import R_D, target_rhs, target_rhs_cs
 from .result import Result
-from .vessel import vessel_rhs
+from .vessel import vessel_rhs_cs
 
 __all__ = ["simulate", "rk4_step", "plant_rhs", "COLUMNS", "STATE_COLUMNS"]
 
@@ -47,39 +49,71 @@ N_INFO = 10
 RMS_WINDOW = 50.0  # seconds: rms_R_e_last_50s is taken over the last 50 s of the horizon
 
 
-@njit(cache=True)
-def plant_rhs(t, xs, Qu, Qr, pv, pt, pd, out):
-    """Vessel (1)–(2) driven by the held commands plus disturbance (73), and target (9)."""
-    wu, wv, wr = disturbance_forces(t, pd)
-    d = vessel_rhs(xs[2], xs[3], xs[4], xs[5], Qu + wu, wv, Qr + wr, pv)
+@kernel
+def _vessel_and_target(xs, c, s, Qu, Qr, w, g, pv, out):
+    """Stack the vessel's derivative (heading as ``c = cos ψ``, ``s = sin ψ``) under forces
+    ``Q + τ_w`` and the target's derivative ``g``."""
+    d = vessel_rhs_cs(c, s, xs[3], xs[4], xs[5], Qu + w[0], w[1], Qr + w[2], pv)
     for i in range(6):
         out[i] = d[i]
-    xd_dot, yd_dot, psid_dot = target_rhs(xs[8], pt)
-    out[6] = xd_dot
-    out[7] = yd_dot
-    out[8] = psid_dot
+    out[6] = g[0]
+    out[7] = g[1]
+    out[8] = g[2]
 
 
-@njit(cache=True)
+@kernel
+def plant_rhs(t, xs, Qu, Qr, pv, pt, pd, out):
+    """Vessel (1)–(2) driven by the held commands plus disturbance (73), and target (9)."""
+    _vessel_and_target(xs, math.cos(xs[2]), math.sin(xs[2]), Qu, Qr, disturbance_forces(t, pd),
+                       target_rhs(xs[8], pt), pv, out)
+
+
+@kernel
 def rk4_step(t, h, xs, Qu, Qr, pv, pt, pd, k1, k2, k3, k4, tmp):
-    """Classical RK4 over ``[t, t + h]`` in place on ``xs``, commands held (zero-order hold)."""
+    """Classical RK4 of :func:`plant_rhs` over ``[t, t + h]`` in place on ``xs``, commands held
+    (zero-order hold).
+
+    Two exact economies: the disturbance depends on ``t`` alone and the target's derivative on
+    ``ψ_d`` alone with ``ψ̇_d = R_d`` constant, so stages 2 and 3 share them; and every stage's
+    sines and cosines are those of the step's start rotated by the stage increment
+    (:func:`usvtrack._trig.rotate`).
+    """
     n = xs.shape[0]
-    plant_rhs(t, xs, Qu, Qr, pv, pt, pd, k1)
+    om = pd[OMEGA]
+    ct, st = math.cos(om * t), math.sin(om * t)
+    cd, sd = math.cos(xs[8]), math.sin(xs[8])
+    c1, s1 = math.cos(xs[2]), math.sin(xs[2])
+    R_d = pt[R_D]
+
+    _vessel_and_target(xs, c1, s1, Qu, Qr, disturbance_forces_cs(ct, st, pd),
+                       target_rhs_cs(cd, sd, pt), pv, k1)
     for i in range(n):
         tmp[i] = xs[i] + 0.5 * h * k1[i]
-    plant_rhs(t + 0.5 * h, tmp, Qu, Qr, pv, pt, pd, k2)
+    cm, sm = rotate(ct, st, 0.5 * h * om)
+    w_mid = disturbance_forces_cs(cm, sm, pd)
+    cm, sm = rotate(cd, sd, 0.5 * h * R_d)
+    g_mid = target_rhs_cs(cm, sm, pt)
+    c, s = rotate(c1, s1, 0.5 * h * k1[2])
+    _vessel_and_target(tmp, c, s, Qu, Qr, w_mid, g_mid, pv, k2)
     for i in range(n):
         tmp[i] = xs[i] + 0.5 * h * k2[i]
-    plant_rhs(t + 0.5 * h, tmp, Qu, Qr, pv, pt, pd, k3)
+    c, s = rotate(c1, s1, 0.5 * h * k2[2])
+    _vessel_and_target(tmp, c, s, Qu, Qr, w_mid, g_mid, pv, k3)
     for i in range(n):
         tmp[i] = xs[i] + h * k3[i]
-    plant_rhs(t + h, tmp, Qu, Qr, pv, pt, pd, k4)
+    ce, se = rotate(ct, st, h * om)
+    w_end = disturbance_forces_cs(ce, se, pd)
+    ce, se = rotate(cd, sd, h * R_d)
+    g_end = target_rhs_cs(ce, se, pt)
+    c, s = rotate(c1, s1, h * k3[2])
+    _vessel_and_target(tmp, c, s, Qu, Qr, w_end, g_end, pv, k4)
     for i in range(n):
         xs[i] = xs[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True)
-def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, pqu, pqr, Ts, N, log_every, k_win,
+@kernel
+def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, N, log_every,
+               k_win,
                bound, rec, last_sig, info):
     """The closed loop over samples 0 … N. Fills ``rec`` (rows of :data:`COLUMNS`, every
     ``log_every``-th sample), ``last_sig`` (signals at the last sample reached) and ``info``."""
@@ -93,10 +127,8 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, pqu, pqr, Ts, N, log_ev
     k4 = np.empty(N_X)
     tmp = np.empty(N_X)
     status, detail = paper_init(0.0, xs, pc, pv, pt, pf, cs)
-    ku = 0
-    su = 1
-    kr = 0
-    sr = 1
+    qs_u = quantizer_init(pqu)
+    qs_r = quantizer_init(pqr)
     Qu_prev = 0.0
     Qr_prev = 0.0
     max_rn = 0.0
@@ -110,8 +142,8 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, pqu, pqr, Ts, N, log_ev
     for k in range(N + 1):
         t = k * Ts
         t_end = t
-        st, det, tau_u, tau_r = paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2, sig,
-                                           cs_next)
+        st, det, tau_u, tau_r = paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2,
+                                           lattice, sig, cs_next)
         rn = sig[C.S_RN]
         if rn > max_rn:
             max_rn = rn
@@ -127,8 +159,8 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, pqu, pqr, Ts, N, log_ev
             status = C.DIVERGED
             detail = C.D_BOUND
             break
-        Qu, ku, su = quantizer_step(tau_u, ku, su, pqu)
-        Qr, kr, sr = quantizer_step(tau_r, kr, sr, pqr)
+        Qu, qs_u = quantizer_step(tau_u, qs_u, pqu)
+        Qr, qs_r = quantizer_step(tau_r, qs_r, pqr)
         if Qu != Qu_prev:
             trans_u += 1
         if Qr != Qr_prev:
@@ -197,18 +229,41 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, pqu, pqr, Ts, N, log_ev
     return rows
 
 
-def kernel_args(s: Scenario):
-    """The scenario as the kernel's arrays and scalars (in :func:`run_kernel` order)."""
+class KernelArgs(NamedTuple):
+    """A scenario as the arrays and scalars of :func:`run_kernel`, in its argument order."""
+
+    xs0: np.ndarray
+    pv: tuple
+    pt: tuple
+    pd: tuple
+    pf: tuple
+    pc: tuple
+    centres: np.ndarray
+    inv2s2: np.ndarray
+    lattice: np.ndarray
+    pqu: tuple
+    pqr: tuple
+    Ts: float
+    N: int
+    log_every: int
+    k_win: int
+    bound: float
+
+
+def kernel_args(s: Scenario) -> KernelArgs:
+    """The scenario in kernel form."""
     i = s.initial
     xs0 = np.array([i.x, i.y, i.psi, i.u, i.v, i.r, s.target.x_d0, s.target.y_d0,
                     s.target.psi_d0], dtype=np.float64)
     sim = s.simulation
     N = sim.n_steps
     k_win = max(0, N - int(round(RMS_WINDOW / sim.Ts)))
-    return (xs0, s.vessel.to_array(), s.target.to_array(), s.disturbance.to_array(),
-            s.performance.to_array(), s.controller.to_array(), s.rbf.centre_array,
-            s.rbf.inv_two_sigma2, s.quantizer_u.to_array(), s.quantizer_r.to_array(),
-            float(sim.Ts), int(N), int(sim.log_every), int(k_win), float(sim.divergence_bound))
+    return KernelArgs(xs0, s.vessel.kernel_params(), s.target.kernel_params(),
+                      s.disturbance.kernel_params(), s.performance.kernel_params(),
+                      s.controller.kernel_params(), s.rbf.centre_array, s.rbf.inv_two_sigma2,
+                      s.rbf.lattice, s.quantizer_u.kernel_params(),
+                      s.quantizer_r.kernel_params(), float(sim.Ts), int(N), int(sim.log_every),
+                      int(k_win), float(sim.divergence_bound))
 
 
 def simulate(config: Scenario | str, *, log_every: int | None = None) -> Result:
@@ -235,8 +290,7 @@ def simulate(config: Scenario | str, *, log_every: int | None = None) -> Result:
     if log_every is not None:
         config = config.replace(simulation=config.simulation.replace(log_every=int(log_every)))
     args = kernel_args(config)
-    N, every = args[11], args[12]
-    rec = np.empty((N // every + 1, N_COLUMNS))
+    rec = np.empty((args.N // args.log_every + 1, N_COLUMNS))
     last_sig = np.full(C.N_SIGNALS, np.nan)
     info = np.zeros(N_INFO)
     rows = run_kernel(*args, rec, last_sig, info)

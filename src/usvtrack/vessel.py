@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ._jit import kernel
 from .params import Params, param
 
 __all__ = ["VesselParams", "rhs", "kinetic_energy", "damping_power", "vessel_rhs"]
@@ -48,17 +48,21 @@ class VesselParams(Params):
         return np.array([getattr(self, n) for n in self.field_names()], dtype=np.float64)
 
 
-@njit(cache=True)
+@kernel
 def vessel_rhs(psi, u, v, r, X, Y, N, p):
     """Right-hand side of (1)–(2); returns ``(ẋ, ẏ, ψ̇, u̇, v̇, ṙ)``.
 
     ``p`` is the kernel parameter array of :class:`VesselParams`.
     """
+    return vessel_rhs_cs(np.cos(psi), np.sin(psi), u, v, r, X, Y, N, p)
+
+
+@kernel
+def vessel_rhs_cs(c, s, u, v, r, X, Y, N, p):
+    """:func:`vessel_rhs` with the heading given as ``c = cos ψ``, ``s = sin ψ``."""
     m11 = p[M11]
     m22 = p[M22]
     m33 = p[M33]
-    c = np.cos(psi)
-    s = np.sin(psi)
     # (3): f_u = (d_u u + d_u2 |u| u + d_u3 |u|^2 u) / m11, likewise f_v, f_r
     fu = (p[DU] + p[DU2] * abs(u) + p[DU3] * u * u) * u / m11
     fv = (p[DV] + p[DV2] * abs(v) + p[DV3] * v * v) * v / m22
@@ -91,7 +95,7 @@ def rhs(t: float, state: np.ndarray, forces: np.ndarray, params: VesselParams) -
     """
     _, _, psi, u, v, r = (float(s) for s in state)
     X, Y, N = (float(f) for f in forces)
-    return np.array(vessel_rhs(psi, u, v, r, X, Y, N, params.to_array()))
+    return np.array(vessel_rhs(psi, u, v, r, X, Y, N, params.kernel_params()))
 
 
 def kinetic_energy(nu: np.ndarray, params: VesselParams) -> np.ndarray:
