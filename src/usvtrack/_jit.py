@@ -4,7 +4,8 @@
 * Numba validates a cached function against its own source file only, not against the files of
   the functions it calls (and inlines): editing ``rbf.py`` would leave a stale copy of the old RBF
   code inside the cached simulation kernel. So the cache lives in a directory named after a hash
-  of all of the package's sources — any change to any source gets a fresh cache. The directory is
+  of every package source that defines kernels — any change to any of them gets a fresh cache
+  (editing plots or the CLI does not). The directory is
   ``$USVTRACK_CACHE_DIR`` if set, else ``$NUMBA_CACHE_DIR/usvtrack-<hash>`` if that is set, else
   ``$XDG_CACHE_HOME/usvtrack/numba-<hash>`` (``~/.cache`` by default).
 * ``error_model="numpy"``: a float division by zero gives inf/nan instead of raising — every
@@ -27,8 +28,10 @@ __all__ = ["kernel", "cache_dir"]
 def _source_hash() -> str:
     h = hashlib.sha256(numba.__version__.encode())
     for path in sorted(Path(__file__).parent.glob("*.py")):
-        h.update(path.name.encode())
-        h.update(path.read_bytes())
+        text = path.read_bytes()
+        if b"@kernel" in text or path.name == "_jit.py":
+            h.update(path.name.encode())
+            h.update(text)
     return h.hexdigest()[:16]
 
 

@@ -4,13 +4,12 @@ honest report of what reproduces."""
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .batch import process_pool
 from .config import Scenario, paper_scenario
 from .metrics import failure_mechanism, required_surge_thrust
 from .simulate import simulate
@@ -100,8 +99,7 @@ def run_paper(out: str | Path, *, log_every: int = 1, csv_every: int = 10,
     out.mkdir(parents=True, exist_ok=True)
     workers = workers or min(8, os.cpu_count() or 1)
     cfgs = [paper_scenario(sc, quantizer=q) for sc in SCENARIOS for q in VARIANTS]
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with process_pool(workers) as pool:
         futs = {c.name: pool.submit(_run_one, c, out / c.name, log_every, csv_every, figures)
                 for c in cfgs}
         if figures:

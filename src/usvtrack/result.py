@@ -47,33 +47,8 @@ class Result:
     @classmethod
     def from_kernel(cls, config, rec, names, info, last_sig) -> Result:
         """Assemble a result from the kernel's record, info vector and last signals."""
-        from .simulate import (
-            I_DETAIL,
-            I_MAX_RN,
-            I_NWIN,
-            I_SAMPLES,
-            I_STATUS,
-            I_SUMSQ,
-            I_T_END,
-            I_TRANS_R,
-            I_TRANS_U,
-        )
-
-        status = C.STATUS_NAMES[int(info[I_STATUS])]
-        detail = int(info[I_DETAIL])
-        sig = dict(zip(C.SIGNAL_NAMES, (float(x) for x in last_sig), strict=True))
-        t_end = float(info[I_T_END])
-        samples = int(info[I_SAMPLES])
-        message = diagnose(status, detail, t_end, sig, config, samples)
-        nwin = int(info[I_NWIN])
-        rms = math.sqrt(info[I_SUMSQ] / nwin) if nwin else None
-        summary = summarize(
-            config, status=status, message=message, t_end=t_end, samples=samples,
-            max_R_n=float(info[I_MAX_RN]), rms_R_e_last_50s=rms,
-            transmissions_u=int(info[I_TRANS_U]), transmissions_r=int(info[I_TRANS_R]),
-            final_R_e=(float(rec[-1, names.index("R_e")]) if len(rec) else None),
-            failure=_failure(status, detail, t_end, sig))
-        return cls(config, rec, names, status, message, summary)
+        summary = summary_from_kernel(config, info, last_sig)
+        return cls(config, rec, names, summary["status"], summary["message"], summary)
 
     # ------------------------------------------------------------------ access
     @property
@@ -132,6 +107,38 @@ class Result:
         (out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n",
                                           encoding="utf-8")
         return out
+
+
+def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray) -> dict[str, Any]:
+    """The summary of a run from the kernel's info vector and the signals at its last sample."""
+    from .simulate import (
+        I_DETAIL,
+        I_FINAL_RE,
+        I_MAX_RN,
+        I_NWIN,
+        I_SAMPLES,
+        I_STATUS,
+        I_SUMSQ,
+        I_T_END,
+        I_TRANS_R,
+        I_TRANS_U,
+    )
+
+    status = C.STATUS_NAMES[int(info[I_STATUS])]
+    detail = int(info[I_DETAIL])
+    sig = dict(zip(C.SIGNAL_NAMES, (float(x) for x in last_sig), strict=True))
+    t_end = float(info[I_T_END])
+    samples = int(info[I_SAMPLES])
+    message = diagnose(status, detail, t_end, sig, config, samples)
+    nwin = int(info[I_NWIN])
+    rms = math.sqrt(info[I_SUMSQ] / nwin) if nwin else None
+    final = float(info[I_FINAL_RE])
+    return summarize(
+        config, status=status, message=message, t_end=t_end, samples=samples,
+        max_R_n=float(info[I_MAX_RN]), rms_R_e_last_50s=rms,
+        transmissions_u=int(info[I_TRANS_U]), transmissions_r=int(info[I_TRANS_R]),
+        final_R_e=final if math.isfinite(final) else None,
+        failure=_failure(status, detail, t_end, sig))
 
 
 def write_csv(path: Path, names: tuple[str, ...], data: np.ndarray) -> None:

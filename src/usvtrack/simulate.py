@@ -44,8 +44,8 @@ N_COLUMNS = len(COLUMNS)
 
 # info vector returned by the kernel
 (I_STATUS, I_DETAIL, I_SAMPLES, I_ROWS, I_T_END, I_MAX_RN, I_SUMSQ, I_NWIN, I_TRANS_U,
- I_TRANS_R) = range(10)
-N_INFO = 10
+ I_TRANS_R, I_FINAL_RE) = range(11)
+N_INFO = 11
 RMS_WINDOW = 50.0  # seconds: rms_R_e_last_50s is taken over the last 50 s of the horizon
 
 
@@ -138,6 +138,7 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, 
     trans_r = 0
     rows = 0
     samples = 0
+    final_re = math.nan
     t_end = 0.0
     for k in range(N + 1):
         t = k * Ts
@@ -171,6 +172,7 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, 
             sumsq += sig[C.S_RE] * sig[C.S_RE]
             nwin += 1
         samples = k + 1
+        final_re = sig[C.S_RE]
         if k % log_every == 0:
             row = rec[rows]
             row[0] = t
@@ -226,6 +228,7 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, 
     info[I_NWIN] = nwin
     info[I_TRANS_U] = trans_u
     info[I_TRANS_R] = trans_r
+    info[I_FINAL_RE] = final_re
     return rows
 
 

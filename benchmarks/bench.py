@@ -1,0 +1,193 @@
+"""usvtrack benchmarks: speed and memory of single runs and batches, measured, never assumed.
+
+    python benchmarks/bench.py                 # full table (about 2 minutes on 2 cores)
+    python benchmarks/bench.py --quick         # smaller batches
+    python benchmarks/bench.py --save b.json   # keep the numbers
+    python benchmarks/bench.py --baseline b.json   # add a column comparing with saved numbers
+
+Every speed is also given as a ratio to the plain pure-Python reference of the same per-sample
+equations (``reference.py``), timed in the same run on the same machine. Batches run in fresh
+processes so that their peak memory (this process and its workers) is their own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+
+def _py(code: str, env: dict | None = None) -> str:
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, **(env or {})}, check=True)
+    return out.stdout.strip()
+
+
+def import_time(n: int = 5) -> float:
+    code = "import time; t=time.perf_counter(); import usvtrack; print(time.perf_counter()-t)"
+    return statistics.median(float(_py(code)) for _ in range(n))
+
+
+def first_call(env: dict | None = None) -> float:
+    """Wall time of the first simulate() in a new process (import excluded)."""
+    code = ("import time, usvtrack; s=usvtrack.paper_scenario('I');"
+            "s=s.replace(simulation=s.simulation.replace(T=0.01));"
+            "t=time.perf_counter(); usvtrack.simulate(s); print(time.perf_counter()-t)")
+    return float(_py(code, env))
+
+
+def batch_configs(n: int, T: float, seed: int = 0):
+    """Monte-Carlo-style cases around Scenario I: initial position 2-20 m from the target in any
+    direction, roughly facing it, disturbance amplitude and quantizer density drawn per case."""
+    import numpy as np
+
+    import usvtrack
+    from usvtrack.quantizer import HysteresisLogQuantizer
+
+    rng = np.random.default_rng(seed)
+    base = usvtrack.paper_scenario("I")
+    base = base.replace(simulation=base.simulation.replace(T=T))
+    out = []
+    for _ in range(n):
+        d, b = rng.uniform(2.0, 20.0), rng.uniform(-np.pi, np.pi)
+        q = HysteresisLogQuantizer(delta=float(rng.uniform(0.005, 0.2)),
+                                   tau_min=float(rng.uniform(0.001, 0.02)))
+        out.append(base.replace(
+            initial=base.initial.replace(x=float(0.5 + d * np.cos(b)), y=float(d * np.sin(b)),
+                                         psi=float(b + np.pi + rng.uniform(-0.5, 0.5))),
+            disturbance=base.disturbance.replace(k_d=float(rng.uniform(0.0, 0.05))),
+            quantizer_u=q, quantizer_r=q))
+    return out
+
+
+def child_batch(n: int, T: float, workers: int | None) -> None:
+    """Run one batch and print its timing and peak memory as JSON (runs in a fresh process)."""
+    import usvtrack
+
+    cfgs = batch_configs(n, T)
+    usvtrack.simulate(cfgs[0].replace(simulation=cfgs[0].simulation.replace(T=0.01)))  # load
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.perf_counter()
+    summaries = usvtrack.simulate_batch(cfgs, workers=workers)
+    dt = time.perf_counter() - t0
+    steps = sum(s["samples"] for s in summaries)
+    print(json.dumps({
+        "cases": n, "seconds": dt, "vehicle_steps": steps,
+        "rss_self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "rss_before_mb": rss0 / 1024,
+        "rss_children_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+        "ok": sum(s["status"] == "ok" for s in summaries),
+    }))
+
+
+def single_run(reps: int = 7) -> dict:
+    import usvtrack
+
+    cfg = usvtrack.paper_scenario("I")
+    usvtrack.simulate(cfg)
+    wall = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        r = usvtrack.simulate(cfg)
+        wall.append(time.perf_counter() - t0)
+    steps = r.summary["samples"] - 1
+    return {"seconds": statistics.median(wall), "steps": steps, "rows": len(r)}
+
+
+def reference_speed(n_steps: int = 3000) -> float:
+    import usvtrack
+    from reference import simulate_reference
+
+    cfg = usvtrack.paper_scenario("I")
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        simulate_reference(cfg, n_steps=n_steps, record=True)
+        times.append(time.perf_counter() - t0)
+    return n_steps / statistics.median(times)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="batches of 1, 100, 1000")
+    ap.add_argument("--batch-T", type=float, default=20.0,
+                    help="horizon of each batch case [s] (default 20, Ts = 0.001)")
+    ap.add_argument("--workers", type=int, default=None, help="batch workers (default: all)")
+    ap.add_argument("--save", help="write the numbers as JSON")
+    ap.add_argument("--baseline", help="JSON of an earlier run to compare with")
+    ap.add_argument("--child-batch", type=int, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child_batch is not None:
+        child_batch(args.child_batch, args.batch_T, args.workers)
+        return 0
+
+    res: dict[str, dict] = {}
+    print(f"machine: {platform.machine()}, {os.cpu_count()} CPUs, Python "
+          f"{platform.python_version()}", flush=True)
+    ref = reference_speed()
+    res["reference"] = {"value": ref, "unit": "steps/s"}
+    res["import"] = {"value": import_time(), "unit": "s"}
+    with tempfile.TemporaryDirectory() as cold:
+        res["first_call_cold"] = {"value": first_call({"USVTRACK_CACHE_DIR": cold}), "unit": "s"}
+    res["first_call_warm"] = {"value": first_call(), "unit": "s"}
+    single = single_run()
+    res["single_steps_per_s"] = {"value": single["steps"] / single["seconds"], "unit": "steps/s"}
+    res["single_seconds"] = {"value": single["seconds"], "unit": "s"}
+    sizes = (1, 100, 1000) if args.quick else (1, 100, 10000)
+    for n in sizes:
+        cmd = [sys.executable, __file__, "--child-batch", str(n), "--batch-T", str(args.batch_T)]
+        if args.workers:
+            cmd += ["--workers", str(args.workers)]
+        out = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+        res[f"batch_{n}"] = {"value": out["vehicle_steps"] / out["seconds"],
+                             "unit": "vehicle-steps/s", "detail": out}
+        print(f"  batch {n}: {out['seconds']:.2f} s", flush=True)
+
+    base = json.loads(Path(args.baseline).read_text()) if args.baseline else {}
+    rows = [
+        ("pure-Python reference (same equations)", "reference"),
+        ("import usvtrack", "import"),
+        ("first simulate(), new process, cold cache (compile)", "first_call_cold"),
+        ("first simulate(), new process, warm cache", "first_call_warm"),
+        ("single 200 s run (200,000 steps, every sample logged)", "single_seconds"),
+        ("single run speed", "single_steps_per_s"),
+        *[(f"batch of {n:,} cases x {args.batch_T:g} s", f"batch_{n}") for n in sizes],
+    ]
+    head = f"{'measurement':<58} {'value':>14} {'unit':<16} {'x reference':>11}"
+    if base:
+        head += f" {'baseline':>14} {'change':>8}"
+    print()
+    print(head)
+    print("-" * len(head))
+    for label, key in rows:
+        v, unit = res[key]["value"], res[key]["unit"]
+        ratio = f"{v / ref:11.1f}" if unit.endswith("/s") and key != "reference" else " " * 11
+        line = f"{label:<58} {v:14.4g} {unit:<16} {ratio}"
+        if base and key in base:
+            b = base[key]["value"]
+            line += f" {b:14.4g} {v / b:7.2f}x"
+        print(line)
+    print()
+    for n in sizes:
+        d = res[f"batch_{n}"]["detail"]
+        print(f"batch {n:>6,}: peak RSS main {d['rss_self_mb']:.0f} MB (before the batch "
+              f"{d['rss_before_mb']:.0f} MB), largest worker {d['rss_children_mb']:.0f} MB, "
+              f"{d['ok']} ok of {d['cases']}")
+    if args.save:
+        Path(args.save).write_text(json.dumps(res, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

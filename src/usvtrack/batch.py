@@ -1,0 +1,139 @@
+"""Many runs at once: :func:`simulate_batch` and the streaming :func:`iter_batch`.
+
+Every case runs through the very kernel a single run uses (:func:`usvtrack.simulate.run_kernel`)
+with the same arguments, so a case alone and the same case inside a batch give the same summary
+to the bit, whatever the number of workers or the chunking. Only the summaries come back unless
+time series are asked for; a case's record is one row, so memory does not grow with the number of
+cases beyond the summaries themselves.
+
+Parallelism is by worker processes (``fork`` where the platform has it, so user scripts need no
+``if __name__ == "__main__"`` guard and workers inherit the loaded kernels; ``spawn`` elsewhere);
+chunks of cases go to whichever worker is free and come back in input order.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from itertools import islice
+from typing import Any
+
+import numpy as np
+
+from . import controllers as C
+from .config import Scenario
+from .params import ConfigError
+from .result import summary_from_kernel
+from .simulate import N_COLUMNS, N_INFO, kernel_args, run_kernel, simulate
+
+__all__ = ["simulate_batch", "iter_batch", "run_summary", "process_pool"]
+
+
+def process_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes started the package's way (see the module docstring)."""
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    return ProcessPoolExecutor(max_workers=workers,
+                               mp_context=multiprocessing.get_context(method))
+
+
+def run_summary(config: Scenario) -> dict[str, Any]:
+    """Summary of one case without keeping its time series (one recorded row)."""
+    args = kernel_args(config)
+    args = args._replace(log_every=args.N + 1)  # record sample 0 only
+    rec = np.empty((1, N_COLUMNS))
+    last_sig = np.full(C.N_SIGNALS, np.nan)
+    info = np.zeros(N_INFO)
+    run_kernel(*args, rec, last_sig, info)
+    return summary_from_kernel(config, info, last_sig)
+
+
+def _run_chunk(configs: list[Scenario], keep: bool, log_every: int | None) -> list[Any]:
+    if keep:
+        return [simulate(c, log_every=log_every) for c in configs]
+    return [run_summary(c) for c in configs]
+
+
+def _check_structure(first: Scenario, c: Scenario, i: int) -> None:
+    a, b = first.simulation, c.simulation
+    if (a.Ts, a.n_steps) != (b.Ts, b.n_steps):
+        raise ConfigError(f"configs[{i}].simulation", f"Ts={b.Ts:g}, T={b.T:g}",
+                          f"every case of a batch needs the horizon and Ts of configs[0] "
+                          f"(Ts={a.Ts:g}, T={a.T:g})")
+
+
+def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
+               keep_timeseries: bool = False, log_every: int | None = None,
+               chunk_size: int | None = None) -> Iterator[Any]:
+    """Run cases and yield their summaries (or Results) in input order, as they complete.
+
+    Parameters
+    ----------
+    configs : iterable of Scenario
+        Consumed lazily, a few chunks ahead of the results.
+    workers : int, optional
+        Worker processes; default all CPUs. ``1`` runs in this process.
+    keep_timeseries : bool
+        Yield full :class:`~usvtrack.Result` objects instead of summary dicts.
+    log_every : int, optional
+        Record thinning for kept time series.
+    chunk_size : int, optional
+        Cases per task (default 16).
+    """
+    workers = workers or os.cpu_count() or 1
+    if workers < 1:
+        raise ConfigError("workers", workers, "must be an integer >= 1")
+    it = iter(configs)
+    chunk_size = chunk_size or 16
+    first: list[Scenario | None] = [None]
+    counter = [0]
+
+    def chunks() -> Iterator[list[Scenario]]:
+        while True:
+            chunk = list(islice(it, chunk_size))
+            if not chunk:
+                return
+            for c in chunk:
+                if not isinstance(c, Scenario):
+                    raise ConfigError(f"configs[{counter[0]}]", type(c).__name__,
+                                      "must be a usvtrack Scenario")
+                if first[0] is None:
+                    first[0] = c
+                _check_structure(first[0], c, counter[0])
+                counter[0] += 1
+            yield chunk
+
+    if workers == 1:
+        for chunk in chunks():
+            yield from _run_chunk(chunk, keep_timeseries, log_every)
+        return
+    with process_pool(workers) as pool:
+        pending = []
+        source = chunks()
+        for chunk in islice(source, 2 * workers):  # keep every worker busy, a little ahead
+            pending.append(pool.submit(_run_chunk, chunk, keep_timeseries, log_every))
+        while pending:
+            done = pending.pop(0).result()
+            nxt = next(source, None)
+            if nxt is not None:
+                pending.append(pool.submit(_run_chunk, nxt, keep_timeseries, log_every))
+            yield from done
+
+
+def simulate_batch(configs: Sequence[Scenario] | Iterable[Scenario], workers: int | None = None,
+                   *, keep_timeseries: bool = False, log_every: int | None = None,
+                   chunk_size: int | None = None) -> list[Any]:
+    """Run many scenarios that share a structure (same ``Ts`` and horizon).
+
+    Any parameters, initial states, disturbances and quantizer settings may differ per case.
+
+    Returns
+    -------
+    list
+        The summaries (the same dicts as ``summary.json``) in input order; with
+        ``keep_timeseries=True`` the full :class:`~usvtrack.Result` objects instead.
+    """
+    return list(iter_batch(configs, workers, keep_timeseries=keep_timeseries,
+                           log_every=log_every, chunk_size=chunk_size))
+
