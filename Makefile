@@ -26,7 +26,7 @@ lint: $(STAMP)
 	$(PY) -m ruff check src tests benchmarks
 
 bench: $(STAMP)
-	$(PY) benchmarks/bench.py
+	$(PY) benchmarks/bench.py --baseline benchmarks/baseline.json
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build src/*.egg-info

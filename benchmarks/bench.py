@@ -91,7 +91,7 @@ def child_batch(n: int, T: float, workers: int | None) -> None:
     }))
 
 
-def single_run(reps: int = 7) -> dict:
+def single_run(reps: int = 11) -> dict:
     import usvtrack
 
     cfg = usvtrack.paper_scenario("I")
@@ -102,10 +102,11 @@ def single_run(reps: int = 7) -> dict:
         r = usvtrack.simulate(cfg)
         wall.append(time.perf_counter() - t0)
     steps = r.summary["samples"] - 1
-    return {"seconds": statistics.median(wall), "steps": steps, "rows": len(r)}
+    return {"seconds": statistics.median(wall), "best": min(wall), "steps": steps,
+            "rows": len(r)}
 
 
-def reference_speed(n_steps: int = 3000) -> float:
+def reference_speed(n_steps: int = 20000) -> float:
     import usvtrack
     from reference import simulate_reference
 
@@ -144,6 +145,7 @@ def main() -> int:
     single = single_run()
     res["single_steps_per_s"] = {"value": single["steps"] / single["seconds"], "unit": "steps/s"}
     res["single_seconds"] = {"value": single["seconds"], "unit": "s"}
+    res["single_best_seconds"] = {"value": single["best"], "unit": "s"}
     sizes = (1, 100, 1000) if args.quick else (1, 100, 10000)
     for n in sizes:
         cmd = [sys.executable, __file__, "--child-batch", str(n), "--batch-T", str(args.batch_T)]
@@ -160,11 +162,12 @@ def main() -> int:
         ("import usvtrack", "import"),
         ("first simulate(), new process, cold cache (compile)", "first_call_cold"),
         ("first simulate(), new process, warm cache", "first_call_warm"),
-        ("single 200 s run (200,000 steps, every sample logged)", "single_seconds"),
-        ("single run speed", "single_steps_per_s"),
+        ("single 200 s run (200,000 steps, every sample logged), median", "single_seconds"),
+        ("  the same, best of 11", "single_best_seconds"),
+        ("single run speed (median)", "single_steps_per_s"),
         *[(f"batch of {n:,} cases x {args.batch_T:g} s", f"batch_{n}") for n in sizes],
     ]
-    head = f"{'measurement':<58} {'value':>14} {'unit':<16} {'x reference':>11}"
+    head = f"{'measurement':<62} {'value':>11} {'unit':<16} {'x reference':>11}"
     if base:
         head += f" {'baseline':>14} {'change':>8}"
     print()
@@ -173,7 +176,7 @@ def main() -> int:
     for label, key in rows:
         v, unit = res[key]["value"], res[key]["unit"]
         ratio = f"{v / ref:11.1f}" if unit.endswith("/s") and key != "reference" else " " * 11
-        line = f"{label:<58} {v:14.4g} {unit:<16} {ratio}"
+        line = f"{label:<62} {v:11.4g} {unit:<16} {ratio}"
         if base and key in base:
             b = base[key]["value"]
             line += f" {b:14.4g} {v / b:7.2f}x"

@@ -26,13 +26,12 @@ def test_state_machine_loop_equals_compiled_loop():
     res = usvtrack.simulate(cfg)
     ctrl = PaperController(cfg.controller, cfg.vessel, cfg.target, cfg.performance, cfg.rbf)
     args = kernel_args(cfg)
-    xs = args.xs0.copy()
+    xs = args.xs0
     pv, pt, pd = args.pv, args.pt, args.pd
     pqu, pqr = args.pqu, args.pqr
     Ts = cfg.simulation.Ts
     cs = ctrl.init(0.0, xs)
     qs_u, qs_r = quantizer_init(pqu), quantizer_init(pqr)
-    scratch = [np.empty(9) for _ in range(5)]
     for k in range(len(res)):
         t = k * Ts
         assert res["x"][k] == xs[0] and res["r"][k] == xs[5]
@@ -44,7 +43,7 @@ def test_state_machine_loop_equals_compiled_loop():
         Qu, qs_u = quantizer_step(tau_u, qs_u, pqu)
         Qr, qs_r = quantizer_step(tau_r, qs_r, pqr)
         assert res["Q_tau_u"][k] == Qu and res["Q_tau_r"][k] == Qr
-        rk4_step(t, Ts, xs, Qu, Qr, pv, pt, pd, *scratch)
+        xs = rk4_step(t, Ts, xs, Qu, Qr, pv, pt, pd)
         cs = nxt
 
 

@@ -34,12 +34,11 @@ def _integrate(xs, h, n, Qu=0.0, Qr=0.0, k_d=0.0, target=None):
     pv = VP.kernel_params()
     pt = (target or TargetParams()).kernel_params()
     pd = DisturbanceParams(k_d=k_d).kernel_params()
-    xs = np.array(xs, dtype=float)
-    scratch = [np.empty(9) for _ in range(5)]
-    out = [xs.copy()]
+    xs = tuple(float(x) for x in xs)
+    out = [xs]
     for k in range(n):
-        rk4_step(k * h, h, xs, Qu, Qr, pv, pt, pd, *scratch)
-        out.append(xs.copy())
+        xs = rk4_step(k * h, h, xs, Qu, Qr, pv, pt, pd)
+        out.append(xs)
     return np.array(out)
 
 
@@ -129,8 +128,8 @@ def test_rbf_compiled_equals_reference(u, v, r):
     """Direct sum (7)-(8), its compiled form, and the two-exponential lattice rewrite agree."""
     p = RBFParams()
     ref = float(feature_norm(np.array([u, v, r]), p))
-    generic = rbf_norm(u, v, r, p.centre_array, p.inv_two_sigma2, np.zeros(1))
-    lattice = rbf_norm(u, v, r, p.centre_array, p.inv_two_sigma2, p.lattice)
+    generic = rbf_norm(u, v, r, p.kernel_params(lattice=False))
+    lattice = rbf_norm(u, v, r, p.kernel_params())
     assert p.lattice[0] == 1.0
     assert math.isclose(generic, ref, rel_tol=1e-13, abs_tol=1e-300)
     assert math.isclose(lattice, ref, rel_tol=1e-12, abs_tol=1e-300)
@@ -146,7 +145,8 @@ def test_rbf_lattice_far_from_centres(u, v, r, m, spacing, width):
                     for j in range(m))
     p = RBFParams(centres=centres, widths=(width,) * m)
     ref = float(feature_norm(np.array([u, v, r]), p))
-    got = rbf_norm(u, v, r, p.centre_array, p.inv_two_sigma2, p.lattice)
+    got = rbf_norm(u, v, r, p.kernel_params())
+    assert p.lattice[0] == 1.0
     assert math.isfinite(got)
     assert math.isclose(got, ref, rel_tol=1e-9, abs_tol=1e-150)
 

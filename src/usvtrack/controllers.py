@@ -52,6 +52,7 @@ SIGNAL_NAMES = ("R_e", "R_n", "b1", "R_t", "psi_r", "psi_e", "psi_r_dot", "alpha
 (S_RE, S_RN, S_B1, S_RT, S_PSIR, S_PSIE, S_PSIRDOT, S_ALPHAU, S_ALPHAR, S_UE, S_RE_, S_H, S_ETAT,
  S_ETAR, S_TAUUS, S_TAURS, S_TAUU, S_TAUR) = range(len(SIGNAL_NAMES))
 N_SIGNALS = len(SIGNAL_NAMES)
+NAN_SIGNALS = (math.nan,) * N_SIGNALS
 
 # ---- failure details (which quantity, which equation) ------------------------------------------
 D_NONE, D_RN, D_COS, D_TAU, D_STATE, D_BOUND, D_EST = range(7)
@@ -131,56 +132,36 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
 
 
 @kernel
-def paper_init(t, xs, pc, pv, pt, pf, cs):
-    """Initial controller state into ``cs``: ``u_c(0) = α_u(0)`` (24), ``r_c(0) = α_r(0)`` (47).
-
-    Returns ``(status, detail)``.
-    """
+def paper_init(t, xs, pc, pv, pt, pf):
+    """Initial controller state: ``u_c(0) = α_u(0)`` (24), ``r_c(0) = α_r(0)`` (47) and the
+    initial estimates. Returns ``(status, detail, state)`` (layout :data:`STATE_NAMES`)."""
     res = _virtual_controls(t, xs, pc, pv, pt, pf)
-    cs[U_C] = res[12]
-    cs[R_C] = res[13]
-    cs[BETA1] = pc[BETA1_0]
-    cs[D1] = pc[D1_0]
-    cs[LAMBDA1] = pc[LAMBDA1_0]
-    cs[BETA2] = pc[BETA2_0]
-    cs[D2] = pc[D2_0]
-    cs[LAMBDA2] = pc[LAMBDA2_0]
-    return res[0], res[1]
+    cs = (res[12], res[13], pc[BETA1_0], pc[D1_0], pc[LAMBDA1_0], pc[BETA2_0], pc[D2_0],
+          pc[LAMBDA2_0])
+    return res[0], res[1], cs
 
 
 @kernel
-def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2, lattice, sig, cs_next):
+def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, prbf):
     """One control sample of the paper's law.
 
-    Reads plant+target state ``xs`` and controller state ``cs`` at time ``t``; writes the
-    reported signals into ``sig`` (layout :data:`SIGNAL_NAMES`) and the state one sample later
-    into ``cs_next``. Returns ``(status, detail, τ_u, τ_r)``.
+    Reads the plant+target state ``xs`` and the controller state ``cs`` at time ``t``. Returns
+    ``(status, detail, τ_u, τ_r, signals, next_state)``: ``signals`` in the layout of
+    :data:`SIGNAL_NAMES`, ``next_state`` the state one sample later (forward Euler). All are
+    tuples, plain values to the compiler.
     """
     (status, detail, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,
      alpha_u, alpha_r) = _virtual_controls(t, xs, pc, pv, pt, pf)
-    sig[S_RE] = R_e
-    sig[S_RN] = R_n
-    sig[S_B1] = b1
-    sig[S_RT] = R_t
-    sig[S_PSIR] = psi_r
-    sig[S_PSIE] = psi_e
-    sig[S_PSIRDOT] = psi_r_dot
-    sig[S_ALPHAU] = alpha_u
-    sig[S_ALPHAR] = alpha_r
+    nan = math.nan
     if status != OK:
-        return status, detail, math.nan, math.nan
+        sig = (R_e, R_n, b1, R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, nan, nan, nan, nan,
+               nan, nan, nan, nan, nan)
+        return status, detail, nan, nan, sig, cs
     u, v, r = xs[3], xs[4], xs[5]
     m11 = pv[vessel.M11]
     m22 = pv[vessel.M22]
     m33 = pv[vessel.M33]
-    u_c = cs[U_C]
-    r_c = cs[R_C]
-    beta1 = cs[BETA1]
-    D1h = cs[D1]
-    lam1 = cs[LAMBDA1]
-    beta2 = cs[BETA2]
-    D2h = cs[D2]
-    lam2 = cs[LAMBDA2]
+    u_c, r_c, beta1, D1h, lam1, beta2, D2h, lam2 = cs
     eps1 = pc[EPS1]
     eps2 = pc[EPS2]
 
@@ -188,7 +169,7 @@ def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2, lattice, sig, cs_
     rc_dot = (alpha_r - r_c) / pc[IOTA2]  # (47)
     u_e = u_c - u  # dynamic surface: u_c replaces alpha_u
     r_e = r_c - r
-    h = rbf_norm(u, v, r, centres, inv2s2, lattice)  # (7)-(8)
+    h = rbf_norm(u, v, r, prbf)  # (7)-(8)
 
     # surge channel (31)-(36)
     eta_t = uc_dot - (m22 / m11) * v * r + Gamma_R * R_t * cos_e
@@ -208,26 +189,18 @@ def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2, lattice, sig, cs_
         pc[K4] + k_r) * r_e  # (55)
     tau_r = m33 * lam2 * tau_r_star  # (54)
 
-    sig[S_UE] = u_e
-    sig[S_RE_] = r_e
-    sig[S_H] = h
-    sig[S_ETAT] = eta_t
-    sig[S_ETAR] = eta_r
-    sig[S_TAUUS] = tau_u_star
-    sig[S_TAURS] = tau_r_star
-    sig[S_TAUU] = tau_u
-    sig[S_TAUR] = tau_r
-
+    sig = (R_e, R_n, b1, R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, u_e, r_e, h, eta_t,
+           eta_r, tau_u_star, tau_r_star, tau_u, tau_r)
     # forward Euler over one sample: filters and the six adaptive laws
-    cs_next[U_C] = u_c + Ts * uc_dot
-    cs_next[R_C] = r_c + Ts * rc_dot
-    cs_next[BETA1] = beta1 + Ts * pc[C1] * (h * abs(u_e) - pc[C2] * beta1)  # (34)
-    cs_next[D1] = D1h + Ts * pc[C3] * (abs(u_e) - pc[C4] * D1h)  # (35)
-    cs_next[LAMBDA1] = lam1 + Ts * pc[C5] * (u_e * tau_u_star - pc[C6] * lam1)  # (36)
-    cs_next[BETA2] = beta2 + Ts * pc[C7] * (h * abs(r_e) - pc[C8] * beta2)  # (57)
-    cs_next[D2] = D2h + Ts * pc[C9] * (abs(r_e) - pc[C10] * D2h)  # (58)
-    cs_next[LAMBDA2] = lam2 + Ts * pc[C11] * (r_e * tau_r_star - pc[C12] * lam2)  # (59)
-    return OK, D_NONE, tau_u, tau_r
+    nxt = (u_c + Ts * uc_dot,
+           r_c + Ts * rc_dot,
+           beta1 + Ts * pc[C1] * (h * abs(u_e) - pc[C2] * beta1),  # (34)
+           D1h + Ts * pc[C3] * (abs(u_e) - pc[C4] * D1h),  # (35)
+           lam1 + Ts * pc[C5] * (u_e * tau_u_star - pc[C6] * lam1),  # (36)
+           beta2 + Ts * pc[C7] * (h * abs(r_e) - pc[C8] * beta2),  # (57)
+           D2h + Ts * pc[C9] * (abs(r_e) - pc[C10] * D2h),  # (58)
+           lam2 + Ts * pc[C11] * (r_e * tau_r_star - pc[C12] * lam2))  # (59)
+    return OK, D_NONE, tau_u, tau_r, sig, nxt
 
 
 class PaperController:
@@ -249,30 +222,29 @@ class PaperController:
         self._pv = vessel_params.kernel_params()
         self._pt = target_params.kernel_params()
         self._pf = performance.kernel_params()
-        self._centres = rbf_params.centre_array
-        self._inv2s2 = rbf_params.inv_two_sigma2
-        self._lattice = rbf_params.lattice
+        self._prbf = rbf_params.kernel_params()
 
-    def init(self, t: float, xs: np.ndarray) -> np.ndarray:
+    def init(self, t: float, xs) -> np.ndarray:
         """Controller state at time ``t`` for plant+target state ``xs`` (9 values)."""
-        cs = np.zeros(N_STATE)
-        paper_init(float(t), np.asarray(xs, dtype=np.float64), self._pc, self._pv, self._pt,
-                   self._pf, cs)
-        return cs
+        _status, _detail, cs = paper_init(float(t), _tuple(xs), self._pc, self._pv, self._pt,
+                                          self._pf)
+        return np.array(cs)
 
-    def step(self, t: float, Ts: float, xs: np.ndarray, cs: np.ndarray):
+    def step(self, t: float, Ts: float, xs, cs):
         """One sample: returns ``((τ_u, τ_r), next_state, signals, status)``.
 
         ``signals`` maps :data:`SIGNAL_NAMES` to values; ``status`` is one of
         ``"ok"``, ``"pp_violated"``, ``"singular"``.
         """
-        sig = np.full(N_SIGNALS, np.nan)
-        nxt = np.array(cs, dtype=np.float64)
-        status, _detail, tau_u, tau_r = paper_step(
-            float(t), float(Ts), np.asarray(xs, dtype=np.float64), np.asarray(cs, np.float64),
-            self._pc, self._pv, self._pt, self._pf, self._centres, self._inv2s2, self._lattice, sig,
-            nxt)
-        return (tau_u, tau_r), nxt, dict(zip(SIGNAL_NAMES, sig, strict=True)), STATUS_NAMES[status]
+        status, _detail, tau_u, tau_r, sig, nxt = paper_step(
+            float(t), float(Ts), _tuple(xs), _tuple(cs), self._pc, self._pv, self._pt, self._pf,
+            self._prbf)
+        return ((tau_u, tau_r), np.array(nxt), dict(zip(SIGNAL_NAMES, sig, strict=True)),
+                STATUS_NAMES[status])
+
+
+def _tuple(x) -> tuple[float, ...]:
+    return tuple(float(v) for v in x)
 
 
 #: registry: config name -> controller class

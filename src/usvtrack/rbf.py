@@ -91,23 +91,38 @@ class RBFParams(Params):
         w = np.array(self.widths, dtype=np.float64)
         return 1.0 / (2.0 * w * w)
 
+    def kernel_params(self, lattice: bool = True) -> tuple[float, ...]:
+        """Kernel layout: :attr:`lattice` (padded to ``10 + m − 1`` values), then the centres
+        row by row (``3m``), then ``1/(2σ_j²)`` (``m``). ``lattice=False`` forces the direct sum.
+        """
+        m = self.m
+        lat = self.lattice if lattice else np.zeros(1)
+        head = np.zeros(9 + m)
+        head[: lat.size] = lat
+        head[1] = m
+        return tuple(float(x) for x in np.concatenate(
+            [head, self.centre_array.ravel(), self.inv_two_sigma2]))
+
 
 @kernel
-def rbf_norm(u, v, r, centres, inv_two_sigma2, lattice):
+def rbf_norm(u, v, r, p):
     """``h = ‖h(ν)‖`` for ν = [u, v, r]: ``sqrt(Σ_j exp(−2‖ν − c_j‖²/(2σ_j²)))`` (8).
 
-    ``lattice`` is :attr:`RBFParams.lattice`; when its flag is set the centres are evenly spaced
-    on a line with one width and :func:`rbf_norm_lattice` computes the same sum with two
+    ``p`` is :meth:`RBFParams.kernel_params`; when its lattice flag is set the centres are evenly
+    spaced on a line with one width and :func:`rbf_norm_lattice` computes the same sum with two
     exponentials instead of ``m``.
     """
-    if lattice[0] != 0.0:
-        return rbf_norm_lattice(u, v, r, lattice)
+    if p[0] != 0.0:
+        return rbf_norm_lattice(u, v, r, p)
+    m = int(p[1])
+    c = 9 + m  # offset of the centres
+    w = c + 3 * m  # offset of 1/(2σ²)
     acc = 0.0
-    for j in range(centres.shape[0]):
-        du = u - centres[j, 0]
-        dv = v - centres[j, 1]
-        dr = r - centres[j, 2]
-        hj = math.exp(-(du * du + dv * dv + dr * dr) * inv_two_sigma2[j])  # (7)
+    for j in range(m):
+        du = u - p[c + 3 * j]
+        dv = v - p[c + 3 * j + 1]
+        dr = r - p[c + 3 * j + 2]
+        hj = math.exp(-(du * du + dv * dv + dr * dr) * p[w + j])  # (7)
         acc += hj * hj
     return math.sqrt(acc)
 

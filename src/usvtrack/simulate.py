@@ -50,83 +50,89 @@ RMS_WINDOW = 50.0  # seconds: rms_R_e_last_50s is taken over the last 50 s of th
 
 
 @kernel
-def _vessel_and_target(xs, c, s, Qu, Qr, w, g, pv, out):
-    """Stack the vessel's derivative (heading as ``c = cos ψ``, ``s = sin ψ``) under forces
-    ``Q + τ_w`` and the target's derivative ``g``."""
+def _vessel_and_target(xs, c, s, Qu, Qr, w, g, pv):
+    """The vessel's derivative (heading given as ``c = cos ψ``, ``s = sin ψ``) under forces
+    ``Q + τ_w``, followed by the target's derivative ``g``: a 9-tuple."""
     d = vessel_rhs_cs(c, s, xs[3], xs[4], xs[5], Qu + w[0], w[1], Qr + w[2], pv)
-    for i in range(6):
-        out[i] = d[i]
-    out[6] = g[0]
-    out[7] = g[1]
-    out[8] = g[2]
+    return (d[0], d[1], d[2], d[3], d[4], d[5], g[0], g[1], g[2])
 
 
 @kernel
-def plant_rhs(t, xs, Qu, Qr, pv, pt, pd, out):
-    """Vessel (1)–(2) driven by the held commands plus disturbance (73), and target (9)."""
-    _vessel_and_target(xs, math.cos(xs[2]), math.sin(xs[2]), Qu, Qr, disturbance_forces(t, pd),
-                       target_rhs(xs[8], pt), pv, out)
+def _axpy(x, a, k):
+    """``x + a·k`` for 9-tuples."""
+    return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3], x[4] + a * k[4],
+            x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7], x[8] + a * k[8])
 
 
 @kernel
-def rk4_step(t, h, xs, Qu, Qr, pv, pt, pd, k1, k2, k3, k4, tmp):
-    """Classical RK4 of :func:`plant_rhs` over ``[t, t + h]`` in place on ``xs``, commands held
-    (zero-order hold).
+def plant_rhs(t, xs, Qu, Qr, pv, pt, pd):
+    """Vessel (1)–(2) driven by the held commands plus disturbance (73), and target (9).
 
-    Two exact economies: the disturbance depends on ``t`` alone and the target's derivative on
-    ``ψ_d`` alone with ``ψ̇_d = R_d`` constant, so stages 2 and 3 share them; and every stage's
-    sines and cosines are those of the step's start rotated by the stage increment
-    (:func:`usvtrack._trig.rotate`).
+    ``xs = (x, y, ψ, u, v, r, x_d, y_d, ψ_d)``; returns its derivative as a 9-tuple.
     """
-    n = xs.shape[0]
+    return _vessel_and_target(xs, math.cos(xs[2]), math.sin(xs[2]), Qu, Qr,
+                              disturbance_forces(t, pd), target_rhs(xs[8], pt), pv)
+
+
+@kernel
+def rk4_step(t, h, xs, Qu, Qr, pv, pt, pd):
+    """Classical RK4 of :func:`plant_rhs` over ``[t, t + h]``, commands held (zero-order hold).
+
+    Returns the state at ``t + h``. Two exact economies: the disturbance depends on ``t`` alone
+    and the target's derivative on ``ψ_d`` alone with ``ψ̇_d = R_d`` constant, so stages 2 and 3
+    share them; and every stage's sines and cosines are those of the step's start rotated by the
+    stage increment (:func:`usvtrack._trig.rotate`).
+    """
     om = pd[OMEGA]
     ct, st = math.cos(om * t), math.sin(om * t)
     cd, sd = math.cos(xs[8]), math.sin(xs[8])
     c1, s1 = math.cos(xs[2]), math.sin(xs[2])
     R_d = pt[R_D]
 
-    _vessel_and_target(xs, c1, s1, Qu, Qr, disturbance_forces_cs(ct, st, pd),
-                       target_rhs_cs(cd, sd, pt), pv, k1)
-    for i in range(n):
-        tmp[i] = xs[i] + 0.5 * h * k1[i]
+    k1 = _vessel_and_target(xs, c1, s1, Qu, Qr, disturbance_forces_cs(ct, st, pd),
+                            target_rhs_cs(cd, sd, pt), pv)
     cm, sm = rotate(ct, st, 0.5 * h * om)
     w_mid = disturbance_forces_cs(cm, sm, pd)
     cm, sm = rotate(cd, sd, 0.5 * h * R_d)
     g_mid = target_rhs_cs(cm, sm, pt)
     c, s = rotate(c1, s1, 0.5 * h * k1[2])
-    _vessel_and_target(tmp, c, s, Qu, Qr, w_mid, g_mid, pv, k2)
-    for i in range(n):
-        tmp[i] = xs[i] + 0.5 * h * k2[i]
+    k2 = _vessel_and_target(_axpy(xs, 0.5 * h, k1), c, s, Qu, Qr, w_mid, g_mid, pv)
     c, s = rotate(c1, s1, 0.5 * h * k2[2])
-    _vessel_and_target(tmp, c, s, Qu, Qr, w_mid, g_mid, pv, k3)
-    for i in range(n):
-        tmp[i] = xs[i] + h * k3[i]
+    k3 = _vessel_and_target(_axpy(xs, 0.5 * h, k2), c, s, Qu, Qr, w_mid, g_mid, pv)
     ce, se = rotate(ct, st, h * om)
     w_end = disturbance_forces_cs(ce, se, pd)
     ce, se = rotate(cd, sd, h * R_d)
     g_end = target_rhs_cs(ce, se, pt)
     c, s = rotate(c1, s1, h * k3[2])
-    _vessel_and_target(tmp, c, s, Qu, Qr, w_end, g_end, pv, k4)
-    for i in range(n):
-        xs[i] = xs[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    k4 = _vessel_and_target(_axpy(xs, h, k3), c, s, Qu, Qr, w_end, g_end, pv)
+    h6 = h / 6.0
+    return (xs[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            xs[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            xs[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            xs[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            xs[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            xs[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+            xs[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+            xs[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
+            xs[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]))
 
 
 @kernel
-def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, N, log_every,
-               k_win,
-               bound, rec, last_sig, info):
+def _all_finite(x):
+    ok = True
+    for v in x:
+        ok = ok and math.isfinite(v)
+    return ok
+
+
+@kernel
+def run_kernel(xs0, pv, pt, pd, pf, pc, prbf, pqu, pqr, Ts, N, log_every, k_win, bound, rec,
+               last_sig, info):
     """The closed loop over samples 0 … N. Fills ``rec`` (rows of :data:`COLUMNS`, every
     ``log_every``-th sample), ``last_sig`` (signals at the last sample reached) and ``info``."""
-    xs = xs0.copy()
-    cs = np.empty(C.N_STATE)
-    cs_next = np.empty(C.N_STATE)
-    sig = np.full(C.N_SIGNALS, np.nan)
-    k1 = np.empty(N_X)
-    k2 = np.empty(N_X)
-    k3 = np.empty(N_X)
-    k4 = np.empty(N_X)
-    tmp = np.empty(N_X)
-    status, detail = paper_init(0.0, xs, pc, pv, pt, pf, cs)
+    xs = xs0
+    status, detail, cs = paper_init(0.0, xs, pc, pv, pt, pf)
+    sig = C.NAN_SIGNALS
     qs_u = quantizer_init(pqu)
     qs_r = quantizer_init(pqr)
     Qu_prev = 0.0
@@ -143,8 +149,7 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, 
     for k in range(N + 1):
         t = k * Ts
         t_end = t
-        st, det, tau_u, tau_r = paper_step(t, Ts, xs, cs, pc, pv, pt, pf, centres, inv2s2,
-                                           lattice, sig, cs_next)
+        st, det, tau_u, tau_r, sig, cs_next = paper_step(t, Ts, xs, cs, pc, pv, pt, pf, prbf)
         rn = sig[C.S_RN]
         if rn > max_rn:
             max_rn = rn
@@ -174,29 +179,24 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, 
         samples = k + 1
         final_re = sig[C.S_RE]
         if k % log_every == 0:
-            row = rec[rows]
-            row[0] = t
+            rec[rows, 0] = t
             for i in range(N_X):
-                row[_OFF_STATE + i] = xs[i]
+                rec[rows, _OFF_STATE + i] = xs[i]
             for i in range(C.N_SIGNALS):
-                row[_OFF_SIG + i] = sig[i]
+                rec[rows, _OFF_SIG + i] = sig[i]
             for i in range(C.N_STATE):
-                row[_OFF_CS + i] = cs[i]
+                rec[rows, _OFF_CS + i] = cs[i]
             wu, wv, wr = disturbance_forces(t, pd)
-            row[_OFF_Q] = Qu
-            row[_OFF_Q + 1] = Qr
-            row[_OFF_Q + 2] = wu
-            row[_OFF_Q + 3] = wv
-            row[_OFF_Q + 4] = wr
+            rec[rows, _OFF_Q] = Qu
+            rec[rows, _OFF_Q + 1] = Qr
+            rec[rows, _OFF_Q + 2] = wu
+            rec[rows, _OFF_Q + 3] = wv
+            rec[rows, _OFF_Q + 4] = wr
             rows += 1
         if k == N:
             break
-        rk4_step(t, Ts, xs, Qu, Qr, pv, pt, pd, k1, k2, k3, k4, tmp)
-        finite = True
-        for i in range(N_X):
-            if not math.isfinite(xs[i]):
-                finite = False
-        if not finite:
+        xs = rk4_step(t, Ts, xs, Qu, Qr, pv, pt, pd)
+        if not _all_finite(xs):
             status = C.DIVERGED
             detail = C.D_STATE
             t_end = t + Ts
@@ -206,16 +206,12 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, 
             detail = C.D_BOUND
             t_end = t + Ts
             break
-        for i in range(C.N_STATE):
-            if not math.isfinite(cs_next[i]):
-                finite = False
-        if not finite:
+        if not _all_finite(cs_next):
             status = C.DIVERGED
             detail = C.D_EST
             t_end = t + Ts
             break
-        for i in range(C.N_STATE):
-            cs[i] = cs_next[i]
+        cs = cs_next
     for i in range(C.N_SIGNALS):
         last_sig[i] = sig[i]
     info[I_STATUS] = status
@@ -235,15 +231,13 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, centres, inv2s2, lattice, pqu, pqr, Ts, 
 class KernelArgs(NamedTuple):
     """A scenario as the arrays and scalars of :func:`run_kernel`, in its argument order."""
 
-    xs0: np.ndarray
+    xs0: tuple
     pv: tuple
     pt: tuple
     pd: tuple
     pf: tuple
     pc: tuple
-    centres: np.ndarray
-    inv2s2: np.ndarray
-    lattice: np.ndarray
+    prbf: tuple
     pqu: tuple
     pqr: tuple
     Ts: float
@@ -256,15 +250,15 @@ class KernelArgs(NamedTuple):
 def kernel_args(s: Scenario) -> KernelArgs:
     """The scenario in kernel form."""
     i = s.initial
-    xs0 = np.array([i.x, i.y, i.psi, i.u, i.v, i.r, s.target.x_d0, s.target.y_d0,
-                    s.target.psi_d0], dtype=np.float64)
+    xs0 = tuple(float(v) for v in (i.x, i.y, i.psi, i.u, i.v, i.r, s.target.x_d0,
+                                   s.target.y_d0, s.target.psi_d0))
     sim = s.simulation
     N = sim.n_steps
     k_win = max(0, N - int(round(RMS_WINDOW / sim.Ts)))
     return KernelArgs(xs0, s.vessel.kernel_params(), s.target.kernel_params(),
                       s.disturbance.kernel_params(), s.performance.kernel_params(),
-                      s.controller.kernel_params(), s.rbf.centre_array, s.rbf.inv_two_sigma2,
-                      s.rbf.lattice, s.quantizer_u.kernel_params(),
+                      s.controller.kernel_params(), s.rbf.kernel_params(),
+                      s.quantizer_u.kernel_params(),
                       s.quantizer_r.kernel_params(), float(sim.Ts), int(N), int(sim.log_every),
                       int(k_win), float(sim.divergence_bound))
 
