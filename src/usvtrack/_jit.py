@@ -46,7 +46,23 @@ def cache_dir() -> Path:
     return base / "usvtrack" / f"numba-{tag}"
 
 
-numba.config.CACHE_DIR = str(cache_dir())
+def _usable(path: Path) -> Path:
+    """``path`` if it can hold the cache, else a per-user directory under the temp dir."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+        return path
+    except OSError:
+        import tempfile
+
+        fallback = Path(tempfile.gettempdir()) / f"usvtrack-numba-{os.getuid()}" / path.name
+        fallback.mkdir(parents=True, exist_ok=True)
+        return fallback
+
+
+numba.config.CACHE_DIR = str(_usable(cache_dir()))
 
 
 def kernel(fn):

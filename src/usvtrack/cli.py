@@ -1,4 +1,4 @@
-"""Command line: ``usvtrack config | run | paper | presets``.
+"""Command line: ``usvtrack config | run | paper | presets | sweep``.
 
 Exit status: 0 success; 1 a run finished with a non-``ok`` status (its outputs are written);
 2 bad input (one line on stderr naming the field, the value and what is allowed).
@@ -63,6 +63,37 @@ def _parser() -> argparse.ArgumentParser:
 
     ls = sub.add_parser("presets", help="list the built-in presets")
     ls._sub = "presets"
+
+    sw = sub.add_parser("sweep", help="run or resume a study (see also: sweep rerun | export | "
+                        "report)")
+    sw._sub = "sweep"
+    sw.add_argument("study", help="study TOML file")
+    sw.add_argument("--out", required=True, help="study directory (results.sqlite)")
+    sw.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                    help="local worker processes (default: all CPUs)")
+    sw.add_argument("--dask", default=None, metavar="ADDR",
+                    help="tcp://HOST:PORT of a Dask scheduler, or local:N for a LocalCluster")
+    sw.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
+                    help="cases per task")
+    sw.add_argument("--keep-timeseries", action="store_true",
+                    help="also write every case's record to DIR/timeseries/<case>.npz")
+    sw.add_argument("--force-new", action="store_true",
+                    help="discard results of a different study stored in DIR")
+    sw.add_argument("--no-progress", action="store_true", help="no progress output")
+    return p
+
+
+def _sweep_parser(verb: str) -> argparse.ArgumentParser:
+    p = _Parser(prog=f"usvtrack sweep {verb}")
+    p._sub = f"sweep {verb}"
+    p.add_argument("dir", help="study directory")
+    if verb == "rerun":
+        p.add_argument("case", help="case id, e.g. c000042")
+        p.add_argument("--out", required=True, help="output directory of the rerun")
+        p.add_argument("--no-figures", action="store_true")
+    elif verb == "export":
+        p.add_argument("--format", default="parquet", choices=("parquet", "csv"))
+        p.add_argument("--to", default=None, help="file to write (default DIR/cases.FORMAT)")
     return p
 
 
@@ -79,7 +110,12 @@ def _check_out(path: str) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``usvtrack`` command; returns the exit status."""
-    args = _parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if len(argv) >= 2 and argv[0] == "sweep" and argv[1] in ("rerun", "export", "report"):
+        args = _sweep_parser(argv[1]).parse_args(argv[2:])
+        args.cmd = f"sweep-{argv[1]}"
+    else:
+        args = _parser().parse_args(argv)
     try:
         return _dispatch(args)
     except ConfigError as exc:
@@ -126,5 +162,32 @@ def _dispatch(args: argparse.Namespace) -> int:
         from .report import run_paper
 
         run_paper(out, csv_every=args.csv_every, figures=not args.no_figures)
+        return 0
+    if args.cmd == "sweep":
+        from .sweep import run_study
+
+        out = _check_out(args.out)
+        res = run_study(args.study, out, workers=args.workers, dask=args.dask,
+                        chunk_size=args.chunk_size, keep_timeseries=args.keep_timeseries,
+                        force_new=args.force_new, progress=not args.no_progress)
+        print(f"{res['finished']}/{res['cases']} cases in {out / 'results.sqlite'} "
+              f"({res['ran']} run now)")
+        return 0
+    if args.cmd == "sweep-rerun":
+        from .sweep import rerun_case
+
+        dest = _check_out(args.out)
+        r = rerun_case(args.dir, args.case, dest, figures=not args.no_figures)
+        print(f"{args.case}: {r.status} — {r.message}; outputs in {dest}")
+        return 0 if r.ok else 1
+    if args.cmd == "sweep-export":
+        from .sweep import export
+
+        print(export(args.dir, args.format, args.to))
+        return 0
+    if args.cmd == "sweep-report":
+        from .sweep import report
+
+        print(report(args.dir))
         return 0
     raise AssertionError(args.cmd)  # pragma: no cover

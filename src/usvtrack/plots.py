@@ -252,3 +252,46 @@ def save_overview(results: Sequence[Result], out: str | Path, prefix: str = "") 
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+# ----------------------------------------------------------------------------------------------
+# studies (consume the cases table of a sweep store)
+# ----------------------------------------------------------------------------------------------
+def plot_study_metric(df, metric: str):
+    """Histogram and empirical CDF of one metric over a study's cases (finite values)."""
+    y = np.asarray(df[metric], dtype=float)
+    y = y[np.isfinite(y)]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.6))
+    if y.size:
+        a1.hist(y, bins=min(60, max(10, int(np.sqrt(y.size)))), color="tab:blue", alpha=0.8)
+        ys = np.sort(y)
+        a2.plot(ys, np.arange(1, ys.size + 1) / ys.size, color="tab:blue")
+    a1.set_xlabel(metric)
+    a1.set_ylabel("cases")
+    a2.set_xlabel(metric)
+    a2.set_ylabel("fraction of cases <= x")
+    a1.set_title(f"{metric}: {y.size} cases with a value")
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.15, top=0.9, wspace=0.28)
+    return fig
+
+
+def plot_study_scatter(df, metric: str, fields: Sequence[str]):
+    """``metric`` against each varied field; not-ok cases in red."""
+    n = max(1, len(fields))
+    cols = min(3, n)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.3 * rows), squeeze=False)
+    ok = np.asarray(df["status"] == "ok")
+    y = np.asarray(df[metric], dtype=float)
+    for ax, f in zip(axes.ravel(), fields, strict=False):
+        x = np.asarray(df[f], dtype=float)
+        ax.scatter(x[ok], y[ok], s=6, color="tab:blue", alpha=0.6, label="ok")
+        if (~ok).any():
+            ax.scatter(x[~ok], y[~ok], s=10, color="tab:red", alpha=0.8, label="not ok")
+        ax.set_xlabel(f)
+        ax.set_ylabel(metric)
+        ax.legend(loc="best", fontsize=7)
+    for ax in axes.ravel()[len(fields):]:
+        ax.set_visible(False)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.95, wspace=0.3, hspace=0.4)
+    return fig

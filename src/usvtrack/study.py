@@ -1,0 +1,383 @@
+"""Study files: a base scenario, the fields to vary, and the cases they define.
+
+A study is a TOML file::
+
+    [study]
+    name = "mc-paper-I"
+    base = "paper-I"          # a preset, or a scenario file (relative to the study file)
+    seed = 2026               # study seed: case k draws from SeedSequence(seed, spawn_key=(k,))
+    replicates = 100          # random draws per grid point (default 1)
+
+    [set]                     # fixed overrides of the base, by dotted config path
+    "simulation.T" = 20.0
+
+    [[vary]]                  # grids (crossed with each other)
+    field = "disturbance.k_d"
+    values = [0.0, 0.02, 0.04]        # or linspace = [a, b, n], logspace = [a, b, n] (10^a…10^b)
+
+    [[vary]]                  # random draws, one per case
+    field = "quantizer.u.delta"
+    loguniform = [0.005, 0.2]         # or uniform = [a, b], normal = [mean, sd], choice = [...]
+
+    [[vary]]                  # derived draw: initial pose relative to the target
+    polar = { distance = [2.0, 25.0], bearing = [-3.1416, 3.1416], heading = [-1.047, 1.047] }
+
+Cases are numbered ``0 … n−1`` (grid points in row-major order, replicates fastest); case ``k`` has
+the id ``c000k`` and its own seed, so it can be rebuilt alone from the study file. The polar draw
+places the vessel at ``distance`` from the target's initial position in direction ``bearing``
+(radians, from the target), heading ``heading`` off the line of sight to the target; it sets
+``initial.x``, ``initial.y`` and ``initial.psi``. With ``area = true`` the position is uniform
+over the annulus (distance ∝ √U) instead of uniform in distance.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import PRESETS, Scenario, dumps, load_config, preset
+from .params import ConfigError
+from .quantizer import QUANTIZERS
+
+__all__ = ["Study", "load_study", "set_field", "GRID_KINDS", "RANDOM_KINDS"]
+
+GRID_KINDS = ("values", "linspace", "logspace")
+RANDOM_KINDS = ("uniform", "normal", "loguniform", "choice")
+_FIXED = ("simulation.Ts", "simulation.T")
+
+
+def set_field(s: Scenario, path: str, value: Any, where: str | None = None) -> Scenario:
+    """A copy of ``s`` with the field at dotted ``path`` set to ``value`` (validated).
+
+    ``where`` names the study entry in error messages.
+    """
+    where = where or path
+    parts = path.split(".")
+    try:
+        if parts[0] == "quantizer" and len(parts) == 3 and parts[1] in ("u", "r"):
+            attr = f"quantizer_{parts[1]}"
+            q = getattr(s, attr)
+            if parts[2] == "kind":
+                if value not in QUANTIZERS:
+                    raise ConfigError(where, value, f"must be one of {', '.join(QUANTIZERS)}")
+                cls = QUANTIZERS[value]
+                keep = {k: v for k, v in q.to_dict().items() if k in cls.field_names()}
+                return s.replace(**{attr: cls(**keep)})
+            if parts[2] not in type(q).field_names():
+                raise ConfigError(where, path, f"quantizer kind {q.kind!r} has no field "
+                                  f"{parts[2]!r}; fields: {', '.join(type(q).field_names())}")
+            return s.replace(**{attr: q.replace(**{parts[2]: value})})
+        if len(parts) == 2 and parts[0] in ("vessel", "target", "initial", "disturbance",
+                                            "performance", "controller", "rbf", "simulation"):
+            sub = getattr(s, parts[0])
+            if parts[1] not in type(sub).field_names():
+                raise ConfigError(where, path, f"unknown field; fields of {parts[0]}: "
+                                  f"{', '.join(type(sub).field_names())}")
+            return s.replace(**{parts[0]: sub.replace(**{parts[1]: value})})
+    except ConfigError as exc:
+        if exc.path == where:
+            raise
+        raise ConfigError(where, value, f"({exc.path}) {exc.allowed}") from None
+    raise ConfigError(where, path, "must be a dotted config path such as disturbance.k_d, "
+                      "initial.x or quantizer.u.delta")
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One ``[[vary]]`` entry."""
+
+    index: int
+    field: str  # dotted path, or "polar"
+    kind: str
+    arg: Any
+
+    @property
+    def where(self) -> str:
+        return f"vary[{self.index}]"
+
+    @property
+    def is_grid(self) -> bool:
+        return self.kind in GRID_KINDS
+
+    def grid(self) -> list[Any]:
+        a = self.arg
+        if self.kind == "values":
+            return list(a)
+        lo, hi, n = a
+        pts = np.linspace(lo, hi, int(n)) if self.kind == "linspace" else np.logspace(lo, hi,
+                                                                                      int(n))
+        return [float(x) for x in pts]
+
+    def draw(self, rng: np.random.Generator) -> Any:
+        a = self.arg
+        if self.kind == "uniform":
+            return float(rng.uniform(a[0], a[1]))
+        if self.kind == "normal":
+            return float(rng.normal(a[0], a[1]))
+        if self.kind == "loguniform":
+            return float(math.exp(rng.uniform(math.log(a[0]), math.log(a[1]))))
+        if self.kind == "choice":
+            return a[int(rng.integers(len(a)))]
+        if self.kind == "polar":
+            lo, hi = a["distance"]
+            if a["area"]:  # uniform over the annulus lo <= d <= hi
+                d = float(math.sqrt(rng.uniform(lo * lo, hi * hi)))
+            else:
+                d = float(rng.uniform(lo, hi))
+            b = float(rng.uniform(*a["bearing"]))
+            h = float(rng.uniform(*a["heading"]))
+            return d, b, h
+        raise AssertionError(self.kind)
+
+    def columns(self) -> tuple[str, ...]:
+        """Names under which this entry's values are stored."""
+        if self.kind == "polar":
+            return ("polar.distance", "polar.bearing", "polar.heading", "initial.x",
+                    "initial.y", "initial.psi")
+        return (self.field,)
+
+
+def _number_pair(where: str, v: Any, positive: bool = False) -> tuple[float, float]:
+    ok = (isinstance(v, list) and len(v) == 2
+          and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                  for x in v))
+    if not ok:
+        raise ConfigError(where, v, "must be a list of two finite numbers [low, high]")
+    lo, hi = float(v[0]), float(v[1])
+    if positive and not (lo > 0 and hi > 0):
+        raise ConfigError(where, v, "must be two numbers > 0")
+    return lo, hi
+
+
+def _parse_vary(i: int, entry: Any) -> Vary:
+    where = f"vary[{i}]"
+    if not isinstance(entry, dict):
+        raise ConfigError(where, entry, "must be a table")
+    if "polar" in entry:
+        extra = set(entry) - {"polar"}
+        if extra:
+            raise ConfigError(f"{where}.{sorted(extra)[0]}", entry[sorted(extra)[0]],
+                              "unknown key beside polar")
+        p = entry["polar"]
+        if not isinstance(p, dict):
+            raise ConfigError(f"{where}.polar", p, "must be a table of distance, bearing, heading")
+        for k in p:
+            if k not in ("distance", "bearing", "heading", "area"):
+                raise ConfigError(f"{where}.polar.{k}", p[k],
+                                  "unknown key; allowed: distance, bearing, heading, area")
+        if not isinstance(p.get("area", False), bool):
+            raise ConfigError(f"{where}.polar.area", p["area"], "must be true or false")
+        arg = {"distance": _number_pair(f"{where}.polar.distance", p.get("distance", [5, 5])),
+               "bearing": _number_pair(f"{where}.polar.bearing",
+                                       p.get("bearing", [-math.pi, math.pi])),
+               "heading": _number_pair(f"{where}.polar.heading", p.get("heading", [0.0, 0.0])),
+               "area": bool(p.get("area", False))}
+        if arg["distance"][0] < 0:
+            raise ConfigError(f"{where}.polar.distance", p.get("distance"), "must be >= 0")
+        return Vary(i, "polar", "polar", arg)
+    if "field" not in entry or not isinstance(entry["field"], str):
+        raise ConfigError(f"{where}.field", entry.get("field"),
+                          "must be a dotted config path (string), or use polar = {...}")
+    fld = entry["field"]
+    if fld in _FIXED:
+        raise ConfigError(f"{where}.field", fld, "cannot be varied: the cases of a study share "
+                          "Ts and the horizon (set it once under [set])")
+    kinds = [k for k in entry if k != "field"]
+    if len(kinds) != 1 or kinds[0] not in GRID_KINDS + RANDOM_KINDS:
+        raise ConfigError(where, kinds, "needs exactly one of "
+                          + ", ".join(GRID_KINDS + RANDOM_KINDS))
+    kind = kinds[0]
+    arg = entry[kind]
+    w = f"{where}.{kind}"
+    if kind in ("values", "choice"):
+        if not isinstance(arg, list) or not arg:
+            raise ConfigError(w, arg, "must be a non-empty list")
+    elif kind in ("linspace", "logspace"):
+        ok = (isinstance(arg, list) and len(arg) == 3
+              and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in arg)
+              and isinstance(arg[2], int) and arg[2] >= 1)
+        if not ok:
+            raise ConfigError(w, arg, "must be [start, stop, n] with an integer n >= 1")
+    elif kind == "normal":
+        m, sd = _number_pair(w, arg)
+        if sd < 0:
+            raise ConfigError(w, arg, "must be [mean, sd] with sd >= 0")
+        arg = (m, sd)
+    else:
+        arg = _number_pair(w, arg, positive=(kind == "loguniform"))
+        if arg[1] < arg[0]:
+            raise ConfigError(w, list(arg), "must be [low, high] with low <= high")
+    return Vary(i, fld, kind, arg)
+
+
+@dataclass(frozen=True)
+class Study:
+    """A parsed, validated study (see the module docstring)."""
+
+    name: str
+    base: Scenario
+    seed: int
+    replicates: int
+    vary: tuple[Vary, ...]
+    text: str = field(repr=False, default="")
+    root: str = field(repr=False, default=".")  # directory a relative base path is read from
+
+    @property
+    def grid_axes(self) -> list[Vary]:
+        return [v for v in self.vary if v.is_grid]
+
+    @property
+    def random_axes(self) -> list[Vary]:
+        return [v for v in self.vary if not v.is_grid]
+
+    @property
+    def grid_shape(self) -> tuple[int, ...]:
+        return tuple(len(v.grid()) for v in self.grid_axes)
+
+    @property
+    def n_cases(self) -> int:
+        return int(np.prod(self.grid_shape, dtype=np.int64)) * self.replicates
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The stored names of the varied values, in file order."""
+        return tuple(itertools.chain.from_iterable(v.columns() for v in self.vary))
+
+    @property
+    def digest(self) -> str:
+        """Identity of the study: its cases, values and base scenario (not its formatting)."""
+        spec = {"name": self.name, "seed": self.seed, "replicates": self.replicates,
+                "vary": [(v.field, v.kind, v.arg) for v in self.vary],
+                "base": dumps(self.base)}
+        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=list).encode()
+                              ).hexdigest()
+
+    def case_id(self, k: int) -> str:
+        return f"c{k:06d}"
+
+    def case_index(self, case_id: str) -> int:
+        try:
+            k = int(case_id.removeprefix("c"))
+        except ValueError:
+            k = -1
+        if not (case_id.startswith("c") and 0 <= k < self.n_cases):
+            raise ConfigError("case", case_id, f"must be a case id c000000 … "
+                              f"{self.case_id(self.n_cases - 1)}")
+        return k
+
+    def case(self, k: int) -> tuple[Scenario, dict[str, Any], str]:
+        """Case ``k``: its scenario, its varied values by column, and its seed label."""
+        if not 0 <= k < self.n_cases:
+            raise ConfigError("case", k, f"must be in 0 … {self.n_cases - 1}")
+        g, _rep = divmod(k, self.replicates)
+        shape = self.grid_shape
+        gi = np.unravel_index(g, shape) if shape else ()
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(k,)))
+        s = self.base
+        values: dict[str, Any] = {}
+        grid_pos = dict(zip((v.index for v in self.grid_axes), gi, strict=True))
+        for v in self.vary:
+            if v.is_grid:
+                val = v.grid()[int(grid_pos[v.index])]
+            else:
+                val = v.draw(rng)
+            if v.kind == "polar":
+                d, b, h = val
+                x = s.target.x_d0 + d * math.cos(b)
+                y = s.target.y_d0 + d * math.sin(b)
+                psi = math.atan2(s.target.y_d0 - y, s.target.x_d0 - x) + h
+                s = s.replace(initial=s.initial.replace(x=x, y=y, psi=psi))
+                values.update({"polar.distance": d, "polar.bearing": b, "polar.heading": h,
+                               "initial.x": x, "initial.y": y, "initial.psi": psi})
+            else:
+                s = set_field(s, v.field, val, f"{v.where} ({v.field})")
+                values[v.field] = val
+        s = s.replace(name=f"{self.name}/{self.case_id(k)}",
+                      description=f"case {self.case_id(k)} of study {self.name}")
+        return s, values, f"{self.seed}/{k}"
+
+
+def _resolve_base(base: Any, root: Path) -> Scenario:
+    if not isinstance(base, str):
+        raise ConfigError("study.base", base, "must be a preset name or a scenario file path")
+    if base in PRESETS:
+        return preset(base)
+    p = Path(base)
+    if not p.is_absolute():
+        p = root / p
+    if not p.exists():
+        raise ConfigError("study.base", base,
+                          f"is neither a preset ({', '.join(PRESETS)}) nor an existing file")
+    return load_config(p)
+
+
+def loads_study(text: str, root: Path | str = ".") -> Study:
+    """Parse and validate a study from TOML text (``root`` resolves a relative base path)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("(study)", "<toml>", f"is not valid TOML: {exc}") from None
+    for key in data:
+        if key not in ("study", "set", "vary"):
+            raise ConfigError(key, data[key], "unknown section; allowed: study, set, vary")
+    meta = data.get("study", {})
+    if not isinstance(meta, dict):
+        raise ConfigError("study", meta, "must be a table")
+    for key in meta:
+        if key not in ("name", "base", "seed", "replicates"):
+            raise ConfigError(f"study.{key}", meta[key],
+                              "unknown key; allowed: name, base, seed, replicates")
+    name = meta.get("name", "study")
+    if not isinstance(name, str) or not name or "/" in name:
+        raise ConfigError("study.name", name, "must be a non-empty string without '/'")
+    seed = meta.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError("study.seed", seed, "must be an integer >= 0")
+    reps = meta.get("replicates", 1)
+    if isinstance(reps, bool) or not isinstance(reps, int) or reps < 1:
+        raise ConfigError("study.replicates", reps, "must be an integer >= 1")
+    if "base" not in meta:
+        raise ConfigError("study.base", None, "is required: a preset name or a scenario file")
+    base = _resolve_base(meta["base"], Path(root))
+    fixed = data.get("set", {})
+    if not isinstance(fixed, dict):
+        raise ConfigError("set", fixed, "must be a table of dotted paths = values")
+    for path, value in fixed.items():
+        base = set_field(base, path, value, f"set.{path}")
+    vary_raw = data.get("vary", [])
+    if not isinstance(vary_raw, list):
+        raise ConfigError("vary", vary_raw, "must be an array of tables [[vary]]")
+    vary = tuple(_parse_vary(i, e) for i, e in enumerate(vary_raw))
+    cols = list(itertools.chain.from_iterable(v.columns() for v in vary))
+    dup = {c for c in cols if cols.count(c) > 1}
+    if dup:
+        raise ConfigError("vary", sorted(dup)[0], "is varied twice")
+    study = Study(name, base, seed, reps, vary, text, str(Path(root).resolve()))
+    if study.n_cases > 10_000_000:
+        raise ConfigError("vary", study.n_cases, "a study may hold at most 10,000,000 cases")
+    study.case(0)  # every path and value is valid for the first case
+    for v in study.grid_axes:  # and every grid value
+        for val in v.grid():
+            if v.kind != "polar":
+                set_field(base, v.field, val, f"{v.where} ({v.field})")
+    return study
+
+
+def load_study(path: str | Path) -> Study:
+    """Load and validate a study file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError("(study)", str(path), "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError("(study)", str(path), f"cannot be read: {exc}") from None
+    return loads_study(text, p.parent)

@@ -1,0 +1,488 @@
+"""Run a study into a results store that survives crashes, locally or on a Dask cluster.
+
+The store is one SQLite file, ``DIR/results.sqlite``: a ``meta`` table (the study's identity and
+text) and a ``cases`` table with one row per finished case — id, index, seed, the varied values,
+every summary metric, status and wall time. Rows are written by the coordinating process only,
+one transaction per finished chunk (``INSERT OR IGNORE`` on the case id), in WAL mode: a process
+killed at any moment, even inside a write, leaves the store with whole chunks only, and running the
+same command again computes exactly the cases that are missing. Cases are deterministic (each has
+its own seed), so a resumed study holds the same ids and the same numbers as one run straight
+through, whichever back end and however many workers ran them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import json
+import math
+import os
+import shutil
+import sqlite3
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .batch import process_pool, run_summary
+from .params import ConfigError
+from .study import Study, load_study, loads_study
+
+__all__ = ["run_study", "open_store", "Store", "rerun_case", "export", "METRICS"]
+
+METRICS = ("status", "message", "t_end", "samples", "max_R_n", "rms_R_e_last_50s", "final_R_e",
+           "transmissions_u", "transmissions_r", "transmissions_per_s_u",
+           "transmissions_per_s_r", "failure")
+STORE = "results.sqlite"
+
+
+# ----------------------------------------------------------------------------------------------
+# store
+# ----------------------------------------------------------------------------------------------
+class Store:
+    """The SQLite results store of one study directory."""
+
+    def __init__(self, path: Path, study: Study) -> None:
+        self.path = path
+        self.study = study
+        self.db = sqlite3.connect(path, timeout=60, isolation_level=None)
+        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db.execute("PRAGMA synchronous=NORMAL")
+        self.columns = study.columns
+
+    @staticmethod
+    def _q(name: str) -> str:
+        return '"' + name.replace('"', '""') + '"'
+
+    def create(self) -> None:
+        cols = ", ".join(f"{self._q(c)}" for c in self.columns)
+        cols = (cols + ", ") if cols else ""
+        self.db.executescript(f"""
+            CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
+            CREATE TABLE IF NOT EXISTS cases (
+                case_id TEXT PRIMARY KEY, idx INTEGER UNIQUE, seed TEXT, {cols}
+                status TEXT, message TEXT, t_end REAL, samples INTEGER, max_R_n REAL,
+                rms_R_e_last_50s REAL, final_R_e REAL, transmissions_u INTEGER,
+                transmissions_r INTEGER, transmissions_per_s_u REAL, transmissions_per_s_r REAL,
+                failure TEXT, wall_s REAL);
+        """)
+        with self.transaction():
+            for k, v in (("digest", self.study.digest), ("study", self.study.text),
+                         ("name", self.study.name), ("n_cases", str(self.study.n_cases)),
+                         ("columns", json.dumps(list(self.columns)))):
+                self.db.execute("INSERT OR IGNORE INTO meta VALUES (?, ?)", (k, v))
+
+    @contextlib.contextmanager
+    def transaction(self):
+        self.db.execute("BEGIN IMMEDIATE")
+        try:
+            yield
+        except BaseException:
+            self.db.execute("ROLLBACK")
+            raise
+        self.db.execute("COMMIT")
+
+    def meta(self, key: str) -> str | None:
+        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return None if row is None else row[0]
+
+    def finished(self) -> set[int]:
+        return {r[0] for r in self.db.execute("SELECT idx FROM cases")}
+
+    def write(self, rows: list[dict[str, Any]]) -> int:
+        """Insert finished cases in one transaction; returns how many were new."""
+        names = ["case_id", "idx", "seed", *self.columns, *METRICS, "wall_s"]
+        sql = (f"INSERT OR IGNORE INTO cases ({', '.join(self._q(n) for n in names)}) "
+               f"VALUES ({', '.join('?' for _ in names)})")
+        before = self.db.total_changes
+        with self.transaction():
+            self.db.executemany(sql, [[_sql(r.get(n)) for n in names] for r in rows])
+        return self.db.total_changes - before
+
+    def frame(self):
+        """All finished cases as a :class:`pandas.DataFrame`, ordered by case index."""
+        import pandas as pd
+
+        return pd.read_sql_query("SELECT * FROM cases ORDER BY idx", self.db)
+
+    def close(self) -> None:
+        self.db.close()
+
+
+def _sql(v: Any) -> Any:
+    if isinstance(v, dict):
+        return json.dumps(v)
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def open_store(out: str | Path, study: Study | None = None, *, force_new: bool = False) -> Store:
+    """Open (or create) the store of ``out``.
+
+    Without ``study`` the study is read back from the store. With it, an existing store must
+    belong to the same study (same cases and values) unless ``force_new`` discards it.
+    """
+    out = Path(out)
+    path = out / STORE
+    if study is None:
+        if not path.exists():
+            raise ConfigError("DIR", str(out), f"holds no study ({STORE} not found)")
+        db = sqlite3.connect(path)
+        try:
+            text = db.execute("SELECT value FROM meta WHERE key='study'").fetchone()[0]
+        finally:
+            db.close()
+        root = out / ".study-root"
+        study = loads_study(text, root.read_text().strip() if root.exists() else out)
+        return Store(path, study)
+    out.mkdir(parents=True, exist_ok=True)
+    if path.exists():
+        store = Store(path, study)
+        digest = store.meta("digest")
+        if digest is not None and digest != study.digest:
+            store.close()
+            if not force_new:
+                raise ConfigError("STUDY", study.name, f"differs from the study already in "
+                                  f"{out} (its cases or values changed); use another --out, "
+                                  "or --force-new to discard the stored results")
+            for p in out.glob(STORE + "*"):
+                p.unlink()
+            shutil.rmtree(out / "timeseries", ignore_errors=True)
+        else:
+            store.create()
+            return store
+    store = Store(path, study)
+    store.create()
+    return store
+
+
+# ----------------------------------------------------------------------------------------------
+# running cases (in any process)
+# ----------------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=4)
+def _study_from(text: str, root: str) -> Study:
+    return loads_study(text, root)
+
+
+def run_cases(text: str, root: str, indices: list[int], keep_dir: str | None = None
+              ) -> list[dict[str, Any]]:
+    """Run cases of the study given by its text; returns their store rows.
+
+    Runs in worker processes (local pool or Dask); the study is parsed once per process.
+    """
+    from .simulate import simulate
+
+    _fault_injection()
+    study = _study_from(text, root)
+    rows = []
+    for k in indices:
+        cfg, values, seed = study.case(k)
+        t0 = time.perf_counter()
+        if keep_dir:
+            r = simulate(cfg)
+            summary = r.summary
+            np.savez_compressed(Path(keep_dir) / f"{study.case_id(k)}.npz",
+                                **{n: r[n] for n in r.names})
+        else:
+            summary = run_summary(cfg)
+        row = {"case_id": study.case_id(k), "idx": k, "seed": seed, **values,
+               **{m: summary[m] for m in METRICS}, "wall_s": time.perf_counter() - t0}
+        rows.append(row)
+    return rows
+
+
+def _fault_injection() -> None:
+    """Test hook: with ``USVTRACK_FAULT_DIE_ONCE=FILE`` set, the first task to start after
+    creating FILE kills its own process (a worker dying mid-chunk)."""
+    marker = os.environ.get("USVTRACK_FAULT_DIE_ONCE")
+    if marker:
+        try:
+            fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            return
+        os.close(fd)
+        os._exit(17)
+
+
+def _chunks(todo: list[int], size: int) -> Iterator[list[int]]:
+    for i in range(0, len(todo), size):
+        yield todo[i:i + size]
+
+
+class Progress:
+    """Cases done, rate, ETA and failures; a bar on a terminal, plain lines otherwise."""
+
+    def __init__(self, total: int, done: int, stream=None, every: float = 5.0) -> None:
+        self.total, self.done, self.failed, self.new = total, done, 0, 0
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.t0 = time.monotonic()
+        self.last = 0.0
+        self.every = every
+
+    def update(self, rows: list[dict[str, Any]]) -> None:
+        self.done += len(rows)
+        self.new += len(rows)
+        self.failed += sum(r["status"] != "ok" for r in rows)
+        now = time.monotonic()
+        if self.tty or now - self.last >= self.every or self.done == self.total:
+            self.last = now
+            self._print(now)
+
+    def _print(self, now: float) -> None:
+        el = max(now - self.t0, 1e-9)
+        rate = self.new / el
+        left = self.total - self.done
+        eta = left / rate if rate > 0 else float("inf")
+        msg = (f"{self.done}/{self.total} cases, {rate:.1f} cases/s, "
+               f"ETA {eta:.0f} s, not ok {self.failed}")
+        if self.tty:
+            width = 30
+            fill = int(width * self.done / max(self.total, 1))
+            print(f"\r[{'#' * fill}{'.' * (width - fill)}] {msg}   ", end="", file=self.stream,
+                  flush=True)
+            if self.done == self.total:
+                print(file=self.stream)
+        else:
+            print(msg, file=self.stream, flush=True)
+
+
+def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None = None,
+              dask: str | None = None, chunk_size: int | None = None,
+              keep_timeseries: bool = False, force_new: bool = False, progress: bool = True,
+              max_chunks: int | None = None, stream=None) -> dict[str, Any]:
+    """Run (or resume) a study into ``out``; returns counts.
+
+    Parameters
+    ----------
+    study : Study or path
+    out : path
+        Study directory (created); holds ``results.sqlite``.
+    workers : int, optional
+        Local worker processes (default all CPUs); ignored with ``dask``.
+    dask : str, optional
+        ``"tcp://host:port"`` of a scheduler, or ``"local:N"`` to start a
+        ``dask.distributed.LocalCluster`` of N single-threaded worker processes.
+    chunk_size : int, optional
+        Cases per task (default: about 4 tasks per worker in flight, at most 64 cases).
+    keep_timeseries : bool
+        Also write each case's full record to ``out/timeseries/<case>.npz``.
+    force_new : bool
+        Discard an existing store of a different study.
+    max_chunks : int, optional
+        Stop after this many chunks (for tests and partial runs).
+    """
+    if not isinstance(study, Study):
+        study = load_study(study)
+    root = study.root
+    out = Path(out)
+    store = open_store(out, study, force_new=force_new)
+    (out / ".study-root").write_text(root)
+    try:
+        done = store.finished()
+        todo = [k for k in range(study.n_cases) if k not in done]
+        keep_dir = None
+        if keep_timeseries:
+            keep_dir = str(out / "timeseries")
+            Path(keep_dir).mkdir(exist_ok=True)
+        prog = Progress(study.n_cases, len(done), stream) if progress else None
+        n_workers = workers or os.cpu_count() or 1
+        size = chunk_size or max(1, min(64, len(todo) // (4 * n_workers) or 1))
+        chunks = list(_chunks(todo, size))
+        if max_chunks is not None:
+            chunks = chunks[:max_chunks]
+
+        def sink(rows: list[dict[str, Any]]) -> None:
+            store.write(rows)
+            if prog:
+                prog.update(rows)
+
+        if dask:
+            _run_dask(dask, study.text, root, chunks, keep_dir, sink)
+        else:
+            _run_local(n_workers, study.text, root, chunks, keep_dir, sink)
+        finished = len(store.finished())
+        return {"cases": study.n_cases, "finished": finished, "ran": finished - len(done),
+                "remaining": study.n_cases - finished}
+    finally:
+        store.close()
+
+
+def _run_local(workers: int, text: str, root: str, chunks: list[list[int]],
+               keep_dir: str | None, sink: Callable) -> None:
+    if workers == 1 or len(chunks) <= 1:
+        for c in chunks:
+            sink(run_cases(text, root, c, keep_dir))
+        return
+    from concurrent.futures import FIRST_COMPLETED, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    left = list(chunks)
+    for attempt in range(4):  # a worker that dies breaks the pool: start a new one, retry
+        written: set[int] = set()
+        try:
+            with process_pool(workers) as pool:
+                it = iter(enumerate(left))
+                pending = {pool.submit(run_cases, text, root, c, keep_dir): i
+                           for i, c in _take(it, 2 * workers)}
+                while pending:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for f in done:
+                        i = pending.pop(f)
+                        sink(f.result())
+                        written.add(i)
+                        for j, c in _take(it, 1):
+                            pending[pool.submit(run_cases, text, root, c, keep_dir)] = j
+            return
+        except BrokenProcessPool:
+            if attempt == 3:
+                raise
+            left = [c for i, c in enumerate(left) if i not in written]
+
+
+def _take(it: Iterator, n: int) -> Iterable:
+    for _ in range(n):
+        try:
+            yield next(it)
+        except StopIteration:
+            return
+
+
+def _run_dask(address: str, text: str, root: str, chunks: list[list[int]],
+              keep_dir: str | None, sink: Callable) -> None:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:  # pragma: no cover - dask is a declared dependency
+        raise ConfigError("--dask", address, "needs dask[distributed] installed") from None
+    cluster = None
+    if address.startswith("local:"):
+        try:
+            n = int(address.split(":", 1)[1])
+        except ValueError:
+            n = 0
+        if n < 1:
+            raise ConfigError("--dask", address, "must be local:N with an integer N >= 1")
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None)
+        client = Client(cluster)
+    elif address.startswith("tcp://"):
+        client = Client(address, timeout="30s")
+    else:
+        raise ConfigError("--dask", address, "must be tcp://HOST:PORT or local:N")
+    try:
+        futures = [client.submit(run_cases, text, root, c, keep_dir, pure=False, retries=3)
+                   for c in chunks]
+        for f in as_completed(futures):
+            sink(f.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# ----------------------------------------------------------------------------------------------
+# after the run
+# ----------------------------------------------------------------------------------------------
+def rerun_case(out: str | Path, case_id: str, dest: str | Path, *, figures: bool = True):
+    """Rerun one stored case alone and write its full outputs into ``dest``."""
+    from .simulate import simulate
+
+    store = open_store(out)
+    try:
+        k = store.study.case_index(case_id)
+        cfg, _values, _seed = store.study.case(k)
+    finally:
+        store.close()
+    r = simulate(cfg)
+    r.save(dest)
+    if figures:
+        from .plots import save_figures
+
+        save_figures(r, dest)
+    return r
+
+
+def export(out: str | Path, fmt: str = "parquet", dest: str | Path | None = None) -> Path:
+    """Write the store's cases as ``cases.parquet`` or ``cases.csv`` (in ``out`` by default)."""
+    if fmt not in ("parquet", "csv"):
+        raise ConfigError("--format", fmt, "must be parquet or csv")
+    store = open_store(out)
+    try:
+        df = store.frame()
+    finally:
+        store.close()
+    path = Path(dest) if dest else Path(out) / f"cases.{fmt}"
+    if fmt == "parquet":
+        df.to_parquet(path, index=False)
+    else:
+        df.to_csv(path, index=False)
+    return path
+
+
+REPORT_METRICS = ("max_R_n", "rms_R_e_last_50s", "transmissions_per_s_u",
+                  "transmissions_per_s_r", "t_end")
+
+
+def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int = 10) -> Path:
+    """Figures and ``report.md`` of a study: distributions, scatter plots against every varied
+    field, success rate by status, and the worst cases with the command that reruns each."""
+    import matplotlib.pyplot as plt
+
+    from .plots import plot_study_metric, plot_study_scatter
+
+    out = Path(out)
+    store = open_store(out)
+    try:
+        df = store.frame()
+        study = store.study
+    finally:
+        store.close()
+    metrics = [m for m in metrics if m in df.columns]
+    figdir = out / "report"
+    figdir.mkdir(exist_ok=True)
+    fields = [c for c in study.columns if c in df.columns]
+    L = [f"# Study {study.name}", "",
+         f"{len(df)} of {study.n_cases} cases finished (seed {study.seed}, "
+         f"{study.replicates} replicate(s) per grid point); base scenario "
+         f"`{study.base.name}`; varied: {', '.join(fields) or 'nothing'}.", "",
+         "## Outcome by status", "", "| status | cases | share |", "|---|---|---|"]
+    counts = df["status"].value_counts() if len(df) else {}
+    for status, n in (counts.items() if len(df) else []):
+        L.append(f"| {status} | {n} | {100 * n / len(df):.1f} % |")
+    L += ["", "## Metrics", "", "| metric | min | median | p95 | max |", "|---|---|---|---|---|"]
+    for m in metrics:
+        y = np.asarray(df[m], dtype=float)
+        y = y[np.isfinite(y)]
+        if y.size:
+            L.append(f"| {m} | {y.min():.4g} | {np.median(y):.4g} | "
+                     f"{np.percentile(y, 95):.4g} | {y.max():.4g} |")
+        else:
+            L.append(f"| {m} | — | — | — | — |")
+    L.append("")
+    for m in metrics:
+        for name, fn in ((f"dist_{m}.png", lambda m=m: plot_study_metric(df, m)),
+                         (f"scatter_{m}.png", lambda m=m: plot_study_scatter(df, m, fields))):
+            if name.startswith("scatter") and not fields:
+                continue
+            fig = fn()
+            fig.savefig(figdir / name)
+            plt.close(fig)
+            L.append(f"![{name}](report/{name})")
+    L += ["", "## Worst cases", "",
+          "Every case that did not end `ok`, then the highest max R_n (at most "
+          f"{worst} of each).", "", "| case | status | max R_n | t_end | rerun |",
+          "|---|---|---|---|---|"]
+    bad = df[df["status"] != "ok"].head(worst)
+    top = df[df["status"] == "ok"].sort_values("max_R_n", ascending=False).head(worst)
+    for _, r in list(bad.iterrows()) + list(top.iterrows()):
+        L.append(f"| {r['case_id']} | {r['status']} | {r['max_R_n']:.4f} | {r['t_end']:.3f} | "
+                 f"`usvtrack sweep rerun {out} {r['case_id']} --out {r['case_id']}` |")
+    path = out / "report.md"
+    path.write_text("\n".join(L) + "\n", encoding="utf-8")
+    return path

@@ -1,0 +1,247 @@
+"""Studies: validation, stable cases, the SQLite store, resume after kill -9, Dask, exports."""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import usvtrack
+from usvtrack import ConfigError
+from usvtrack.study import loads_study
+from usvtrack.sweep import export, open_store, report, run_study
+
+STUDY = """
+[study]
+name = "t"
+base = "paper-I"
+seed = 11
+replicates = {reps}
+
+[set]
+"simulation.T" = {T}
+
+[[vary]]
+field = "disturbance.k_d"
+values = [0.0, 0.04]
+
+[[vary]]
+field = "quantizer.u.delta"
+loguniform = [0.005, 0.2]
+
+[[vary]]
+field = "controller.k1"
+choice = [0.01, 0.05]
+
+[[vary]]
+polar = {{ distance = [1.0, 12.0], bearing = [-3.14159, 3.14159], heading = [-0.6, 0.6] }}
+"""
+
+
+def write_study(tmp_path, reps=5, T=2.0, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(STUDY.format(reps=reps, T=T))
+    return p
+
+
+def table(out):
+    store = open_store(out)
+    try:
+        return store.frame().drop(columns=["wall_s"])
+    finally:
+        store.close()
+
+
+def test_cases_are_stable_and_independent(tmp_path):
+    s1 = loads_study(STUDY.format(reps=5, T=2.0))
+    s2 = loads_study(STUDY.format(reps=5, T=2.0))
+    assert s1.n_cases == 10 and s1.digest == s2.digest
+    for k in (0, 3, 9):
+        c1, v1, seed1 = s1.case(k)
+        c2, v2, seed2 = s2.case(k)
+        assert c1 == c2 and v1 == v2 and seed1 == seed2 == f"11/{k}"
+    # grid value is row-major with replicates fastest
+    assert s1.case(4)[1]["disturbance.k_d"] == 0.0 and s1.case(5)[1]["disturbance.k_d"] == 0.04
+    # the polar draw puts the vessel at the drawn distance, heading within the drawn offset
+    cfg, v, _ = s1.case(7)
+    d = np.hypot(cfg.target.x_d0 - cfg.initial.x, cfg.target.y_d0 - cfg.initial.y)
+    assert d == pytest.approx(v["polar.distance"]) and 1.0 <= d <= 12.0
+    assert s1.case_id(7) == "c000007" and s1.case_index("c000007") == 7
+
+
+BAD = [
+    ('[study]\nbase = "paper-I"\nfoo = 1\n', "study.foo"),
+    ('[study]\nname = "x"\n', "study.base"),
+    ('[study]\nbase = "paper-IX"\n', "study.base"),
+    ('[study]\nbase = "paper-I"\nseed = -1\n', "study.seed"),
+    ('[study]\nbase = "paper-I"\n[[vary]]\nfield = "disturbance.kd"\nvalues = [1]\n', "vary[0]"),
+    ('[study]\nbase = "paper-I"\n[[vary]]\nfield = "simulation.T"\nvalues = [1.0]\n',
+     "vary[0].field"),
+    ('[study]\nbase = "paper-I"\n[[vary]]\nfield = "initial.x"\nlinspace = [0, 1]\n',
+     "vary[0].linspace"),
+    ('[study]\nbase = "paper-I"\n[[vary]]\nfield = "quantizer.u.delta"\nloguniform = [0, 1]\n',
+     "vary[0].loguniform"),
+    ('[study]\nbase = "paper-I"\n[[vary]]\nfield = "quantizer.u.delta"\nvalues = [1.5]\n',
+     "vary[0]"),
+    ('[study]\nbase = "paper-I"\n[[vary]]\nfield = "initial.x"\nuniform = [0, 1]\n'
+     'normal = [0, 1]\n', "vary[0]"),
+    ('[study]\nbase = "paper-I"\n[set]\n"vessel.m11" = -1.0\n', "set.vessel.m11"),
+    ('[study]\nbase = "paper-I"\n[extra]\n', "extra"),
+]
+
+
+@pytest.mark.parametrize("text, field", BAD)
+def test_bad_study_names_the_field(text, field):
+    with pytest.raises(ConfigError) as err:
+        loads_study(text)
+    assert str(err.value).startswith(field), str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_run_store_and_rerun(tmp_path):
+    p = write_study(tmp_path)
+    out = tmp_path / "out"
+    res = run_study(p, out, workers=1, progress=False)
+    assert res == {"cases": 10, "finished": 10, "ran": 10, "remaining": 0}
+    df = table(out)
+    assert list(df["case_id"]) == [f"c{k:06d}" for k in range(10)]
+    assert {"disturbance.k_d", "quantizer.u.delta", "controller.k1", "initial.x",
+            "polar.distance", "max_R_n", "status", "seed"} <= set(df.columns)
+    # each stored row is what a run of that case alone gives
+    study = open_store(out).study
+    for k in (2, 7):
+        s = usvtrack.simulate(study.case(k)[0]).summary
+        row = df.iloc[k]
+        for m in ("status", "t_end", "samples", "max_R_n", "transmissions_u"):
+            assert row[m] == s[m], m
+    d2 = tmp_path / "rerun"
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "sweep", "rerun", str(out), "c000007",
+                        "--out", str(d2), "--no-figures"], capture_output=True, text=True)
+    assert r.returncode in (0, 1), r.stderr
+    assert (d2 / "timeseries.csv").exists()
+    assert usvtrack.load_config(d2 / "config.toml") == study.case(7)[0]
+
+
+def test_resume_gives_the_uninterrupted_result(tmp_path):
+    p = write_study(tmp_path, reps=8)
+    full = tmp_path / "full"
+    run_study(p, full, workers=1, progress=False)
+    part = tmp_path / "part"
+    r1 = run_study(p, part, workers=1, chunk_size=3, max_chunks=2, progress=False)
+    assert r1["finished"] == 6 and r1["remaining"] == 10
+    r2 = run_study(p, part, workers=2, chunk_size=5, progress=False)
+    assert r2["ran"] == 10 and r2["remaining"] == 0
+    pd.testing.assert_frame_equal(table(part), table(full))
+
+
+def _rows(out):
+    try:
+        db = sqlite3.connect(out / "results.sqlite", timeout=1)
+        try:
+            return db.execute("SELECT COUNT(*) FROM cases").fetchone()[0]
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0
+
+
+def test_killed_study_resumes_exactly(tmp_path):
+    """kill -9 the whole process group at several moments; the resumed store equals an
+    uninterrupted run: same ids, same numbers, no duplicates."""
+    p = write_study(tmp_path, reps=60, T=8.0)  # 120 cases
+    ref = tmp_path / "ref"
+    run_study(p, ref, workers=2, progress=False)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "usvtrack", "sweep", str(p), "--out", str(out), "--workers",
+           "2", "--chunk-size", "2", "--no-progress"]
+    rng = np.random.default_rng(3)
+    kills = 0
+    for _ in range(6):
+        before = _rows(out)
+        proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 60
+        while _rows(out) <= before and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(float(rng.uniform(0.0, 0.3)))
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            kills += 1
+        proc.wait()
+        if _rows(out) == 120:
+            break
+    assert kills >= 1
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    got = table(out)
+    assert len(got) == 120 and got["case_id"].is_unique
+    pd.testing.assert_frame_equal(got, table(ref))
+
+
+def test_changed_study_is_refused(tmp_path):
+    p = write_study(tmp_path)
+    out = tmp_path / "out"
+    run_study(p, out, workers=1, progress=False)
+    p.write_text(p.read_text().replace("seed = 11", "seed = 12"))
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "sweep", str(p), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "--force-new" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    res = run_study(p, out, workers=1, progress=False, force_new=True)
+    assert res["ran"] == 10
+    assert table(out)["seed"].iloc[0] == "12/0"
+
+
+def test_dask_local_cluster_matches_local(tmp_path):
+    pytest.importorskip("dask.distributed")
+    p = write_study(tmp_path, reps=6)
+    local = tmp_path / "local"
+    run_study(p, local, workers=1, progress=False)
+    dk = tmp_path / "dask"
+    res = run_study(p, dk, dask="local:2", chunk_size=2, progress=False)
+    assert res["remaining"] == 0
+    pd.testing.assert_frame_equal(table(dk), table(local))
+
+
+def test_export_report_progress_and_timeseries(tmp_path):
+    p = write_study(tmp_path, reps=3)
+    out = tmp_path / "out"
+    buf = io.StringIO()
+    run_study(p, out, workers=1, chunk_size=2, keep_timeseries=True, stream=buf)
+    lines = buf.getvalue().strip().splitlines()
+    assert lines and lines[-1].startswith("6/6 cases") and "\r" not in buf.getvalue()
+    assert len(list((out / "timeseries").glob("c*.npz"))) == 6
+    data = np.load(out / "timeseries" / "c000001.npz")
+    assert data["R_e"].size == 2001
+    pq = export(out, "parquet")
+    cs = export(out, "csv")
+    a, b = pd.read_parquet(pq), pd.read_csv(cs)
+    assert len(a) == len(b) == 6 and list(a["case_id"]) == list(b["case_id"])
+    rep = report(out).read_text()
+    assert "## Outcome by status" in rep and "usvtrack sweep rerun" in rep
+    assert (out / "report" / "dist_max_R_n.png").exists()
+
+
+@pytest.mark.parametrize("backend", ["local", "dask"])
+def test_worker_dying_mid_chunk_is_retried(tmp_path, monkeypatch, backend):
+    if backend == "dask":
+        pytest.importorskip("dask.distributed")
+    p = write_study(tmp_path, reps=4)
+    ref = tmp_path / "ref"
+    run_study(p, ref, workers=1, progress=False)
+    marker = tmp_path / "died"
+    monkeypatch.setenv("USVTRACK_FAULT_DIE_ONCE", str(marker))
+    out = tmp_path / "out"
+    kw = {"dask": "local:2"} if backend == "dask" else {"workers": 2}
+    res = run_study(p, out, chunk_size=2, progress=False, **kw)
+    assert marker.exists()  # a worker really died
+    assert res["remaining"] == 0
+    pd.testing.assert_frame_equal(table(out), table(ref))
