@@ -245,3 +245,36 @@ def test_worker_dying_mid_chunk_is_retried(tmp_path, monkeypatch, backend):
     assert marker.exists()  # a worker really died
     assert res["remaining"] == 0
     pd.testing.assert_frame_equal(table(out), table(ref))
+
+
+@pytest.mark.parametrize("text, args, field", [
+    ('[study]\nbase = "paper-I"\n[[vary]]\nfield = "initial.q"\nvalues = [1.0]\n', [],
+     "vary[0]"),
+    ('[study]\nbase = "paper-I"\n', ["--dask", "udp://x"], "--dask"),
+    ('[study]\nbase = "paper-I"\n', ["--dask", "local:0"], "--dask"),
+])
+def test_sweep_cli_bad_input_exit_2(tmp_path, text, args, field):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "sweep", str(p), "--out",
+                        str(tmp_path / "o"), *args], capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and field in lines[0] and "Traceback" not in r.stderr
+
+
+def test_sweep_subcommands_on_missing_dir(tmp_path):
+    for verb in ("report", "export"):
+        r = subprocess.run([sys.executable, "-m", "usvtrack", "sweep", verb, str(tmp_path)],
+                           capture_output=True, text=True)
+        assert r.returncode == 2 and "holds no study" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "sweep", "rerun", str(tmp_path),
+                        "c000001", "--out", str(tmp_path / "x")], capture_output=True, text=True)
+    assert r.returncode == 2
+
+
+def test_bad_dask_address_creates_nothing(tmp_path):
+    p = write_study(tmp_path)
+    with pytest.raises(ConfigError, match="--dask"):
+        run_study(p, tmp_path / "o", dask="local:x", progress=False)
+    assert not (tmp_path / "o").exists()

@@ -280,6 +280,8 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
     """
     if not isinstance(study, Study):
         study = load_study(study)
+    if dask is not None:
+        _dask_spec(dask)  # a bad address is an error before anything is created
     root = study.root
     out = Path(out)
     store = open_store(out, study, force_new=force_new)
@@ -354,13 +356,8 @@ def _take(it: Iterator, n: int) -> Iterable:
             return
 
 
-def _run_dask(address: str, text: str, root: str, chunks: list[list[int]],
-              keep_dir: str | None, sink: Callable) -> None:
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:  # pragma: no cover - dask is a declared dependency
-        raise ConfigError("--dask", address, "needs dask[distributed] installed") from None
-    cluster = None
+def _dask_spec(address: str) -> int:
+    """Validate a ``--dask`` address; returns N for ``local:N``, 0 for a ``tcp://`` scheduler."""
     if address.startswith("local:"):
         try:
             n = int(address.split(":", 1)[1])
@@ -368,13 +365,26 @@ def _run_dask(address: str, text: str, root: str, chunks: list[list[int]],
             n = 0
         if n < 1:
             raise ConfigError("--dask", address, "must be local:N with an integer N >= 1")
+        return n
+    if address.startswith("tcp://") and len(address) > len("tcp://"):
+        return 0
+    raise ConfigError("--dask", address, "must be tcp://HOST:PORT or local:N")
+
+
+def _run_dask(address: str, text: str, root: str, chunks: list[list[int]],
+              keep_dir: str | None, sink: Callable) -> None:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:  # pragma: no cover - dask is a declared dependency
+        raise ConfigError("--dask", address, "needs dask[distributed] installed") from None
+    cluster = None
+    n = _dask_spec(address)
+    if n:
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address=None)
         client = Client(cluster)
-    elif address.startswith("tcp://"):
-        client = Client(address, timeout="30s")
     else:
-        raise ConfigError("--dask", address, "must be tcp://HOST:PORT or local:N")
+        client = Client(address, timeout="30s")
     try:
         futures = [client.submit(run_cases, text, root, c, keep_dir, pure=False, retries=3)
                    for c in chunks]
