@@ -217,12 +217,10 @@ class _QuantizerBase:
 
 
 @dataclass(frozen=True)
-class HysteresisLogQuantizer(_QuantizerBase, Params):
-    """Hysteresis logarithmic quantizer (Zhou, Wen, Yang, IEEE TAC 2014), SPEC.md §7."""
+class _Logarithmic(_QuantizerBase, Params):
+    """Parameters shared by the logarithmic quantizers: density δ and smallest level τ_min."""
 
     section = "quantizer"
-    code: ClassVar[int] = KIND_HLQ
-    kind: ClassVar[str] = "hlq"
     delta: float = param(0.01, **_DELTA)
     tau_min: float = param(0.005, **_TAU_MIN)
 
@@ -230,6 +228,14 @@ class HysteresisLogQuantizer(_QuantizerBase, Params):
     def rho(self) -> float:
         """Level ratio ``ρ = (1 − δ)/(1 + δ)``."""
         return (1.0 - self.delta) / (1.0 + self.delta)
+
+
+@dataclass(frozen=True)
+class HysteresisLogQuantizer(_Logarithmic):
+    """Hysteresis logarithmic quantizer (Zhou, Wen, Yang, IEEE TAC 2014), SPEC.md §7."""
+
+    code: ClassVar[int] = KIND_HLQ
+    kind: ClassVar[str] = "hlq"
 
     def levels(self, n: int) -> np.ndarray:
         """The first ``n`` nonzero output magnitudes ``τ_1, τ_1(1+δ), τ_2, …``."""
@@ -237,19 +243,11 @@ class HysteresisLogQuantizer(_QuantizerBase, Params):
 
 
 @dataclass(frozen=True)
-class LogQuantizer(_QuantizerBase, Params):
+class LogQuantizer(_Logarithmic):
     """Static logarithmic quantizer (memoryless, no hysteresis)."""
 
-    section = "quantizer"
     code: ClassVar[int] = KIND_LOG
     kind: ClassVar[str] = "log"
-    delta: float = param(0.01, **_DELTA)
-    tau_min: float = param(0.005, **_TAU_MIN)
-
-    @property
-    def rho(self) -> float:
-        """Level ratio ``ρ = (1 − δ)/(1 + δ)``."""
-        return (1.0 - self.delta) / (1.0 + self.delta)
 
 
 @dataclass(frozen=True)
