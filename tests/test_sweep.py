@@ -156,7 +156,7 @@ def _rows(out):
 def test_killed_study_resumes_exactly(tmp_path):
     """kill -9 the whole process group at several moments; the resumed store equals an
     uninterrupted run: same ids, same numbers, no duplicates."""
-    p = write_study(tmp_path, reps=60, T=8.0)  # 120 cases
+    p = write_study(tmp_path, reps=100, T=30.0)  # 200 cases of 30,000 steps: ~2 s of work
     ref = tmp_path / "ref"
     run_study(p, ref, workers=2, progress=False)
     out = tmp_path / "out"
@@ -171,18 +171,18 @@ def test_killed_study_resumes_exactly(tmp_path):
         deadline = time.monotonic() + 60
         while _rows(out) <= before and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.01)
-        time.sleep(float(rng.uniform(0.0, 0.3)))
+        time.sleep(float(rng.uniform(0.0, 0.15)))
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             kills += 1
         proc.wait()
-        if _rows(out) == 120:
+        if _rows(out) == 200:
             break
     assert kills >= 1
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     got = table(out)
-    assert len(got) == 120 and got["case_id"].is_unique
+    assert len(got) == 200 and got["case_id"].is_unique
     pd.testing.assert_frame_equal(got, table(ref))
 
 
