@@ -143,6 +143,7 @@ def test_resume_gives_the_uninterrupted_result(tmp_path):
 
 
 def _rows(out):
+    """Finished cases in the store (``None`` while it cannot be read)."""
     try:
         db = sqlite3.connect(out / "results.sqlite", timeout=1)
         try:
@@ -150,39 +151,44 @@ def _rows(out):
         finally:
             db.close()
     except sqlite3.Error:
-        return 0
+        return None
 
 
 def test_killed_study_resumes_exactly(tmp_path):
     """kill -9 the whole process group at several moments; the resumed store equals an
     uninterrupted run: same ids, same numbers, no duplicates."""
-    p = write_study(tmp_path, reps=100, T=30.0)  # 200 cases of 30,000 steps: ~2 s of work
+    n = 240
+    p = write_study(tmp_path, reps=n // 2, T=40.0)  # 240 cases of 40,000 steps: ~3 s of work
     ref = tmp_path / "ref"
     run_study(p, ref, workers=2, progress=False)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "usvtrack", "sweep", str(p), "--out", str(out), "--workers",
            "2", "--chunk-size", "2", "--no-progress"]
     rng = np.random.default_rng(3)
-    kills = 0
-    for _ in range(6):
-        before = _rows(out)
+    kills, log = 0, []
+    for _ in range(8):
+        before = _rows(out) or 0
         proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 60
-        while _rows(out) <= before and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.01)
+                                stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 120
+        while proc.poll() is None and time.monotonic() < deadline:
+            rows = _rows(out)
+            if rows is not None and rows > before:
+                break
+            time.sleep(0.005)
         time.sleep(float(rng.uniform(0.0, 0.15)))
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             kills += 1
         proc.wait()
-        if _rows(out) == 200:
+        log.append((proc.returncode, before, _rows(out), proc.stderr.read()[-300:]))
+        if kills >= 3 or _rows(out) == n:
             break
-    assert kills >= 1
+    assert kills >= 1, log
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     got = table(out)
-    assert len(got) == 200 and got["case_id"].is_unique
+    assert len(got) == n and got["case_id"].is_unique
     pd.testing.assert_frame_equal(got, table(ref))
 
 

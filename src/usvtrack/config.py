@@ -12,6 +12,7 @@ A scenario file has one table per concept::
     [rbf]           centres and widths
     [quantizer.u]   kind = "hlq" | "log" | "none", delta, tau_min (surge force)
     [quantizer.r]   the same for the yaw moment
+    [actuator]      optional saturation before the quantizers (off in the paper preset)
     [simulation]    Ts, T, log_every, divergence_bound
 
 Missing keys take the paper preset's defaults; unknown keys, wrong types and values out of range are
@@ -27,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .actuator import ActuatorParams
 from .controllers import CONTROLLERS, PaperControllerParams
 from .disturbance import DisturbanceParams
 from .funnel import PerformanceParams
@@ -79,7 +81,7 @@ class SimulationParams(Params):
 
 
 _SECTIONS = ("scenario", "vessel", "target", "initial", "disturbance", "performance",
-             "controller", "rbf", "quantizer", "simulation")
+             "controller", "rbf", "quantizer", "actuator", "simulation")
 
 
 @dataclass(frozen=True)
@@ -98,6 +100,7 @@ class Scenario:
     rbf: RBFParams = field(default_factory=RBFParams)
     quantizer_u: Params = field(default_factory=HysteresisLogQuantizer)
     quantizer_r: Params = field(default_factory=HysteresisLogQuantizer)
+    actuator: ActuatorParams = field(default_factory=ActuatorParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
 
     def __post_init__(self) -> None:
@@ -139,6 +142,7 @@ class Scenario:
                 "u": {"kind": self.quantizer_u.kind, **self.quantizer_u.to_dict()},
                 "r": {"kind": self.quantizer_r.kind, **self.quantizer_r.to_dict()},
             },
+            "actuator": self.actuator.to_dict(),
             "simulation": self.simulation.to_dict(),
         }
 
@@ -187,6 +191,7 @@ class Scenario:
             rbf=RBFParams.from_dict(_table(data, "rbf")),
             quantizer_u=qs["u"],
             quantizer_r=qs["r"],
+            actuator=ActuatorParams.from_dict(_table(data, "actuator")),
             simulation=SimulationParams.from_dict(_table(data, "simulation")),
         )
 
@@ -296,7 +301,7 @@ def _fmt(value: Any) -> str:
     if isinstance(value, int):
         return str(value)
     if isinstance(value, float):
-        return repr(value)
+        return repr(value)  # 'inf' is valid TOML
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, (list, tuple)):
@@ -372,6 +377,8 @@ def dumps(s: Scenario) -> str:
     _emit(lines, "quantizer.r", s.quantizer_r,
           extra={"kind": _fmt(s.quantizer_r.kind) + f"  # one of: {kinds}"},
           note="Quantizer of the yaw moment tau_r.")
+    _emit(lines, "actuator", s.actuator,
+          note="Optional saturation of tau_u, tau_r before the quantizers (inf: off).")
     _emit(lines, "simulation", s.simulation,
           note="Sampled data: controller, quantizers, filters, estimates at Ts; zero-order "
           "hold; RK4 plant.")

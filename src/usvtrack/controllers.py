@@ -37,7 +37,8 @@ _GAINS = ("k1", "k2", "k3", "k4", "c1", "c2", "c3", "c4", "c5", "c6", "c7", "c8"
           "lambda1_hat0", "beta2_hat0", "D2_hat0", "lambda2_hat0", "cos_min")
 (K1, K2, K3, K4, C1, C2, C3, C4, C5, C6, C7, C8, C9, C10, C11, C12, EPS1, EPS2, IOTA1, IOTA2,
  BETA1_0, D1_0, LAMBDA1_0, BETA2_0, D2_0, LAMBDA2_0, COS_MIN) = range(len(_GAINS))
-N_PARAMS = len(_GAINS)
+TRANSFORM = len(_GAINS)  # 1.0: tangent transform (17); 0.0: none (the law on R_e itself)
+N_PARAMS = len(_GAINS) + 1
 
 # ---- controller state layout --------------------------------------------------------------------
 STATE_NAMES = ("u_c", "r_c", "beta1_hat", "D1_hat", "lambda1_hat", "beta2_hat", "D2_hat",
@@ -94,10 +95,14 @@ class PaperControllerParams(Params):
     lambda2_hat0: float = param(1.0, doc="initial lambda2_hat")
     cos_min: float = param(1e-6, lo=0.0, hi=1.0, lo_open=True, hi_open=True,
                            doc="(22) is reported singular when |cos psi_e| < cos_min")
+    transform: str = param("tangent", kind=str, choices=("tangent", "none"),
+                           doc="'tangent': (16)-(19); 'none': the same law on R_e itself "
+                           "(V1 = R_e^2/2, no prescribed bound), for comparison")
 
     def to_array(self) -> np.ndarray:
-        """Kernel layout (``K1 … COS_MIN``)."""
-        return np.array([getattr(self, n) for n in _GAINS], dtype=np.float64)
+        """Kernel layout (``K1 … COS_MIN, TRANSFORM``)."""
+        return np.array([getattr(self, n) for n in _GAINS]
+                        + [1.0 if self.transform == "tangent" else 0.0], dtype=np.float64)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -116,7 +121,11 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
     (x_e, y_e, R_e, psi_r, psi_e, psi_r_dot, cos_r, sin_r, cos_e, sin_e) = tracking_errors(
         x, y, psi, u, v, x_d, y_d, psi_d, xd_dot, yd_dot, R_d)
     b1, b1_dot = funnel.performance_bound(t, pf)
-    ok, R_n, R_t, Gamma_R = funnel.transform(R_e, b1)  # (16)-(19)
+    if pc[TRANSFORM] != 0.0:
+        ok, R_n, R_t, Gamma_R = funnel.transform(R_e, b1)  # (16)-(19)
+    else:  # no transform: V1 = R_e²/2, i.e. R_t -> R_e, Γ_R -> 1, and no R_n ḃ1 term
+        ok, R_n, R_t, Gamma_R = True, R_e / b1, R_e, 1.0
+        b1_dot = 0.0
     if not ok:
         return (PP_VIOLATED, D_RN, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e,
                 sin_e, math.nan, math.nan)

@@ -12,20 +12,23 @@ __all__ = ["summarize", "rms", "transmission_rate", "SUMMARY_KEYS"]
 SUMMARY_KEYS = ("scenario", "status", "message", "t_end", "samples", "max_R_n",
                 "rms_R_e_last_50s", "final_R_e", "transmissions_u", "transmissions_r",
                 "transmissions_per_s_u", "transmissions_per_s_r", "unquantized_per_s",
+                "effort_u", "effort_r", "saturated_s_u", "saturated_s_r",
                 "quantizer_u", "quantizer_r", "controller", "failure")
 
 
 def summarize(config: Any, *, status: str, message: str, t_end: float, samples: int,
               max_R_n: float, rms_R_e_last_50s: float | None, transmissions_u: int,
-              transmissions_r: int, final_R_e: float | None, failure: dict | None
-              ) -> dict[str, Any]:
+              transmissions_r: int, final_R_e: float | None, failure: dict | None,
+              effort_u: float = 0.0, effort_r: float = 0.0, saturated_samples_u: int = 0,
+              saturated_samples_r: int = 0) -> dict[str, Any]:
     """The summary of a run; every figure is over every control sample, not the record.
 
     ``rms_R_e_last_50s`` is the RMS of ``R_e`` over the samples of the last 50 s of the horizon
     (``None`` if the run ended before that window began). Transmissions count the samples at
     which a quantizer's output differs from the previous sample's; the rates divide by the
     duration actually simulated, ``samples · Ts``. ``unquantized_per_s = 1/Ts`` is the rate of a
-    link that sends every sample.
+    link that sends every sample. ``effort_u/_r`` are ``∫ Q(τ)² dt`` of the commands actually
+    applied (held over each sample); ``saturated_s_u/_r`` the time the actuator limits were active.
     """
     Ts = config.simulation.Ts
     dur = samples * Ts
@@ -43,6 +46,10 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
         "transmissions_per_s_u": transmissions_u / dur if dur > 0 else None,
         "transmissions_per_s_r": transmissions_r / dur if dur > 0 else None,
         "unquantized_per_s": 1.0 / Ts,
+        "effort_u": effort_u,
+        "effort_r": effort_r,
+        "saturated_s_u": saturated_samples_u * Ts,
+        "saturated_s_r": saturated_samples_r * Ts,
         "quantizer_u": config.quantizer_u.kind,
         "quantizer_r": config.quantizer_r.kind,
         "controller": config.controller_name,

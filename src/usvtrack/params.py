@@ -50,6 +50,7 @@ def param(
     unit: str = "",
     kind: type = float,
     choices: tuple[str, ...] | None = None,
+    allow_inf: bool = False,
 ) -> Any:
     """A dataclass field with a default, an allowed range and documentation.
 
@@ -67,7 +68,7 @@ def param(
         Allowed values of a string field.
     """
     meta = dict(lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, doc=doc, unit=unit,
-                kind=kind, choices=choices)
+                kind=kind, choices=choices, allow_inf=allow_inf)
     return field(default=default, metadata=meta)
 
 
@@ -94,7 +95,7 @@ def check_number(path: str, value: Any, m: dict[str, Any]) -> float | int:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(path, value, f"must be {allowed}")
         value = float(value)
-        if not math.isfinite(value):
+        if not math.isfinite(value) and not (m.get("allow_inf") and value == math.inf):
             raise ConfigError(path, value, f"must be {allowed}")
     lo, hi = m["lo"], m["hi"]
     if lo is not None and (value < lo or (m["lo_open"] and value == lo)):

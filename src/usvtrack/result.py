@@ -113,10 +113,14 @@ def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray) -> 
     """The summary of a run from the kernel's info vector and the signals at its last sample."""
     from .simulate import (
         I_DETAIL,
+        I_EFFORT_R,
+        I_EFFORT_U,
         I_FINAL_RE,
         I_MAX_RN,
         I_NWIN,
         I_SAMPLES,
+        I_SAT_R,
+        I_SAT_U,
         I_STATUS,
         I_SUMSQ,
         I_T_END,
@@ -138,6 +142,8 @@ def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray) -> 
         max_R_n=float(info[I_MAX_RN]), rms_R_e_last_50s=rms,
         transmissions_u=int(info[I_TRANS_U]), transmissions_r=int(info[I_TRANS_R]),
         final_R_e=final if math.isfinite(final) else None,
+        effort_u=float(info[I_EFFORT_U]), effort_r=float(info[I_EFFORT_R]),
+        saturated_samples_u=int(info[I_SAT_U]), saturated_samples_r=int(info[I_SAT_R]),
         failure=_failure(status, detail, t_end, sig))
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from . import controllers as C
 from ._jit import kernel
 from ._trig import rotate
+from .actuator import TAU_R_MAX, TAU_U_MAX, saturate
 from .config import Scenario
 from .controllers import paper_init, paper_step
 from .disturbance import OMEGA, disturbance_forces, disturbance_forces_cs
@@ -44,8 +45,8 @@ N_COLUMNS = len(COLUMNS)
 
 # info vector returned by the kernel
 (I_STATUS, I_DETAIL, I_SAMPLES, I_ROWS, I_T_END, I_MAX_RN, I_SUMSQ, I_NWIN, I_TRANS_U,
- I_TRANS_R, I_FINAL_RE) = range(11)
-N_INFO = 11
+ I_TRANS_R, I_FINAL_RE, I_EFFORT_U, I_EFFORT_R, I_SAT_U, I_SAT_R) = range(15)
+N_INFO = 15
 RMS_WINDOW = 50.0  # seconds: rms_R_e_last_50s is taken over the last 50 s of the horizon
 
 
@@ -126,8 +127,8 @@ def _all_finite(x):
 
 
 @kernel
-def run_kernel(xs0, pv, pt, pd, pf, pc, prbf, pqu, pqr, Ts, N, log_every, k_win, bound, rec,
-               last_sig, info):
+def run_kernel(xs0, pv, pt, pd, pf, pc, prbf, pqu, pqr, pa, Ts, N, log_every, k_win, bound,
+               rec, last_sig, info):
     """The closed loop over samples 0 … N. Fills ``rec`` (rows of :data:`COLUMNS`, every
     ``log_every``-th sample), ``last_sig`` (signals at the last sample reached) and ``info``."""
     xs = xs0
@@ -145,6 +146,10 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, prbf, pqu, pqr, Ts, N, log_every, k_win,
     rows = 0
     samples = 0
     final_re = math.nan
+    effort_u = 0.0
+    effort_r = 0.0
+    sat_u = 0
+    sat_r = 0
     t_end = 0.0
     for k in range(N + 1):
         t = k * Ts
@@ -165,8 +170,12 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, prbf, pqu, pqr, Ts, N, log_every, k_win,
             status = C.DIVERGED
             detail = C.D_BOUND
             break
-        Qu, qs_u = quantizer_step(tau_u, qs_u, pqu)
-        Qr, qs_r = quantizer_step(tau_r, qs_r, pqr)
+        tu, su = saturate(tau_u, pa[TAU_U_MAX])
+        tr, sr = saturate(tau_r, pa[TAU_R_MAX])
+        sat_u += su
+        sat_r += sr
+        Qu, qs_u = quantizer_step(tu, qs_u, pqu)
+        Qr, qs_r = quantizer_step(tr, qs_r, pqr)
         if Qu != Qu_prev:
             trans_u += 1
         if Qr != Qr_prev:
@@ -178,6 +187,9 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, prbf, pqu, pqr, Ts, N, log_every, k_win,
             nwin += 1
         samples = k + 1
         final_re = sig[C.S_RE]
+        if k < N:  # the command is held over [t_k, t_k + Ts]
+            effort_u += Qu * Qu * Ts
+            effort_r += Qr * Qr * Ts
         if k % log_every == 0:
             rec[rows, 0] = t
             for i in range(N_X):
@@ -225,6 +237,10 @@ def run_kernel(xs0, pv, pt, pd, pf, pc, prbf, pqu, pqr, Ts, N, log_every, k_win,
     info[I_TRANS_U] = trans_u
     info[I_TRANS_R] = trans_r
     info[I_FINAL_RE] = final_re
+    info[I_EFFORT_U] = effort_u
+    info[I_EFFORT_R] = effort_r
+    info[I_SAT_U] = sat_u
+    info[I_SAT_R] = sat_r
     return rows
 
 
@@ -240,6 +256,7 @@ class KernelArgs(NamedTuple):
     prbf: tuple
     pqu: tuple
     pqr: tuple
+    pa: tuple
     Ts: float
     N: int
     log_every: int
@@ -259,7 +276,8 @@ def kernel_args(s: Scenario) -> KernelArgs:
                       s.disturbance.kernel_params(), s.performance.kernel_params(),
                       s.controller.kernel_params(), s.rbf.kernel_params(),
                       s.quantizer_u.kernel_params(),
-                      s.quantizer_r.kernel_params(), float(sim.Ts), int(N), int(sim.log_every),
+                      s.quantizer_r.kernel_params(), s.actuator.kernel_params(),
+                      float(sim.Ts), int(N), int(sim.log_every),
                       int(k_win), float(sim.divergence_bound))
 
 

@@ -76,7 +76,8 @@ def set_field(s: Scenario, path: str, value: Any, where: str | None = None) -> S
                                   f"{parts[2]!r}; fields: {', '.join(type(q).field_names())}")
             return s.replace(**{attr: q.replace(**{parts[2]: value})})
         if len(parts) == 2 and parts[0] in ("vessel", "target", "initial", "disturbance",
-                                            "performance", "controller", "rbf", "simulation"):
+                                            "performance", "controller", "rbf", "actuator",
+                                            "simulation"):
             sub = getattr(s, parts[0])
             if parts[1] not in type(sub).field_names():
                 raise ConfigError(where, path, f"unknown field; fields of {parts[0]}: "

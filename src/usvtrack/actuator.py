@@ -1,0 +1,44 @@
+"""Actuator limits: optional saturation of the commands before the quantizer.
+
+``|τ_u| ≤ τ_u,max`` and ``|τ_r| ≤ τ_r,max``; both are ``inf`` (off) in the paper preset. The
+simulation reports the time each channel spent saturated.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._jit import kernel
+from .params import Params, param
+
+__all__ = ["ActuatorParams", "saturate"]
+
+TAU_U_MAX, TAU_R_MAX = range(2)
+
+
+@dataclass(frozen=True)
+class ActuatorParams(Params):
+    """Saturation limits of the surge force and the yaw moment (``inf``: no limit)."""
+
+    section = "actuator"
+    tau_u_max: float = param(math.inf, lo=0.0, lo_open=True, allow_inf=True,
+                             doc="surge force limit |tau_u| <= tau_u_max (inf: off)")
+    tau_r_max: float = param(math.inf, lo=0.0, lo_open=True, allow_inf=True,
+                             doc="yaw moment limit |tau_r| <= tau_r_max (inf: off)")
+
+    def to_array(self) -> np.ndarray:
+        """Kernel layout (``TAU_U_MAX, TAU_R_MAX``)."""
+        return np.array([self.tau_u_max, self.tau_r_max], dtype=np.float64)
+
+
+@kernel
+def saturate(tau, limit):
+    """``tau`` clipped to ``[−limit, limit]``; returns ``(value, saturated)``."""
+    if tau > limit:
+        return limit, True
+    if tau < -limit:
+        return -limit, True
+    return tau, False
