@@ -64,6 +64,16 @@ def _parser() -> argparse.ArgumentParser:
     ls = sub.add_parser("presets", help="list the built-in presets")
     ls._sub = "presets"
 
+    cp = sub.add_parser("compare", help="one scenario under several controller/quantizer "
+                        "variants: overlay figures and a table")
+    cp._sub = "compare"
+    cp.add_argument("scenario", help="scenario TOML file or preset name")
+    cp.add_argument("--out", required=True, help="output directory")
+    cp.add_argument("--variants", default=None,
+                    help="comma-separated (default all): paper, no-ppc, known-quantizer, "
+                    "static-log, no-quantizer")
+    cp.add_argument("--no-figures", action="store_true")
+
     sw = sub.add_parser("sweep", help="run or resume a study (see also: sweep rerun | export | "
                         "report)")
     sw._sub = "sweep"
@@ -162,6 +172,17 @@ def _dispatch(args: argparse.Namespace) -> int:
         from .report import run_paper
 
         run_paper(out, csv_every=args.csv_every, figures=not args.no_figures)
+        return 0
+    if args.cmd == "compare":
+        from .compare import VARIANTS, compare, variant
+
+        scenario = cfg.load_config(args.scenario)
+        names = [n.strip() for n in args.variants.split(",")] if args.variants else list(VARIANTS)
+        for n in names:
+            variant(scenario, n)
+        out = _check_out(args.out)
+        compare(scenario, out, names, figures=not args.no_figures)
+        print(f"table: {out / 'compare.md'}")
         return 0
     if args.cmd == "sweep":
         from .sweep import run_study

@@ -295,3 +295,42 @@ def plot_study_scatter(df, metric: str, fields: Sequence[str]):
         ax.set_visible(False)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.95, wspace=0.3, hspace=0.4)
     return fig
+
+
+_UNITS = {"R_e": "m", "psi_e": "rad", "u_e": "m/s", "r_e": "rad/s", "Q_tau_u": "-",
+          "Q_tau_r": "-", "lambda1_hat": "-", "lambda2_hat": "-"}
+
+
+def plot_overlay(results: Sequence[Result], name: str):
+    """One signal of several runs on one axis (labels: the runs' names)."""
+    fig, ax = plt.subplots(figsize=(7.2, 3.6))
+    for i, r in enumerate(results):
+        c = _COLORS[i % len(_COLORS)]
+        _line(ax, r.t, r[name], color=c, label=_label(r))
+        _mark_end(ax, r, c)
+    if name == "R_e" and results:
+        T = max(r.config.simulation.T for r in results)
+        tt = np.linspace(0.0, T, 2001)
+        ax.plot(tt, b1_of_t(tt, results[0].config.performance), "k--", lw=1.2, label="b1(t)")
+        ax.set_yscale("log")
+    else:
+        _robust_ylim(ax, [r[name] for r in results])
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"{name} [{_UNITS.get(name, '-')}]")
+    ax.legend(loc="best", fontsize=8)
+    fig.subplots_adjust(left=0.12, right=0.98, bottom=0.14, top=0.95)
+    return fig
+
+
+def save_comparison(results: Sequence[Result], out: str | Path) -> list[Path]:
+    """Overlay figures ``compare_<signal>.png`` of a comparison."""
+    from .compare import COMPARE_QUANTITIES
+
+    out = Path(out)
+    paths = []
+    for q in COMPARE_QUANTITIES:
+        fig = plot_overlay(results, q)
+        fig.savefig(out / f"compare_{q}.png")
+        plt.close(fig)
+        paths.append(out / f"compare_{q}.png")
+    return paths

@@ -191,14 +191,19 @@ def diagnose(status: str, detail: int, t_end: float, sig: dict[str, float], conf
         return (f"singular surge command {at}: cos(psi_e) = {math.cos(sig['psi_e']):.3g} "
                 f"(psi_e = {sig['psi_e']:.6g} rad) divides (22) alpha_u; "
                 f"|cos psi_e| < controller.cos_min = {config.controller.cos_min:g}")
+    near = ""
+    psi_e = sig.get("psi_e", math.nan)
+    if math.isfinite(psi_e) and abs(math.cos(psi_e)) < 0.05:
+        near = (f"; cos(psi_e) = {math.cos(psi_e):.3g} (psi_e = {psi_e:.4f} rad): (22) divides "
+                "by it, a near-singular surge command")
     if detail == C.D_TAU:
         return (f"diverged {at}: the command is not finite (tau_u = {sig['tau_u']:.6g}, "
-                f"tau_r = {sig['tau_r']:.6g}) in (31)/(54)")
+                f"tau_r = {sig['tau_r']:.6g}) in (31)/(54){near}")
     if detail == C.D_STATE:
         return (f"diverged {at}: the vessel state became non-finite in the RK4 step that "
                 "followed this sample")
     if detail == C.D_BOUND:
         return (f"diverged {at}: |u|, |v|, |r| or |tau| exceeded simulation.divergence_bound "
-                f"= {config.simulation.divergence_bound:g}")
+                f"= {config.simulation.divergence_bound:g}{near}")
     return (f"diverged {at}: a command-filter state or adaptive estimate became non-finite "
             "((24), (47), (34)-(36), (57)-(59))")
