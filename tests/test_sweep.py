@@ -284,3 +284,44 @@ def test_bad_dask_address_creates_nothing(tmp_path):
     with pytest.raises(ConfigError, match="--dask"):
         run_study(p, tmp_path / "o", dask="local:x", progress=False)
     assert not (tmp_path / "o").exists()
+
+
+def test_montecarlo_examples_match_the_shipped_study():
+    from pathlib import Path
+
+    from usvtrack.montecarlo import HALVES, study_text
+
+    ex = Path(__file__).resolve().parents[1] / "examples"
+    for half in HALVES:
+        assert (ex / f"montecarlo-{half}.toml").read_text() == study_text(half)
+    facing = loads_study(study_text("facing"))
+    anyh = loads_study(study_text("any-heading"))
+    assert facing.n_cases + anyh.n_cases == 1000
+    for k in range(0, 500, 37):  # the drawn ranges are the robustness study's
+        for s, dmax, hmax in ((facing, 25.0, np.pi / 3), (anyh, 10.0, np.pi)):
+            cfg, v, _ = s.case(k)
+            assert v["polar.distance"] <= dmax and abs(v["polar.heading"]) <= hmax
+            assert abs(cfg.initial.u) <= 0.5 and abs(cfg.initial.r) <= 0.2
+            assert 0.0 <= cfg.disturbance.k_d <= 0.05
+            assert 0.005 <= cfg.quantizer_r.delta <= 0.2
+            assert 0.001 <= cfg.quantizer_u.tau_min <= 0.02
+
+
+def test_montecarlo_command(tmp_path):
+    out = tmp_path / "mc"
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "montecarlo", "--cases", "6",
+                        "--seed", "5", "--out", str(out), "--no-progress"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    md = (out / "montecarlo.md").read_text()
+    assert "## facing (3 cases)" in md and "## any-heading (3 cases)" in md
+    n_fail = sum(1 for _ in (out / "failures").glob("*.toml"))
+    fails = sum(1 for half in ("facing", "any-heading")
+                for s in table(out / half)["status"] if s != "ok")
+    assert n_fail == fails
+    for f in (out / "failures").glob("*.toml"):
+        assert usvtrack.simulate(usvtrack.load_config(f)).status != "ok"
+    bad = subprocess.run([sys.executable, "-m", "usvtrack", "montecarlo", "--controller",
+                          "robust", "--out", str(tmp_path / "x")], capture_output=True,
+                         text=True)
+    assert bad.returncode == 2 and "--controller" in bad.stderr

@@ -74,6 +74,19 @@ def _parser() -> argparse.ArgumentParser:
                     "static-log, no-quantizer")
     cp.add_argument("--no-figures", action="store_true")
 
+    mc = sub.add_parser("montecarlo", help="the robustness Monte Carlo (two halves): table, "
+                        "failures as scenario files, histograms")
+    mc._sub = "montecarlo"
+    mc.add_argument("--controller", default="paper",
+                    help="controller to test (known: paper)")
+    mc.add_argument("--base", default="paper-I", help="base preset (default paper-I)")
+    mc.add_argument("--cases", type=_positive_int, default=1000, metavar="N")
+    mc.add_argument("--seed", type=int, default=20261213)
+    mc.add_argument("--out", required=True)
+    mc.add_argument("--workers", type=_positive_int, default=None, metavar="N")
+    mc.add_argument("--dask", default=None, metavar="ADDR")
+    mc.add_argument("--no-progress", action="store_true")
+
     sw = sub.add_parser("sweep", help="run or resume a study (see also: sweep rerun | export | "
                         "report)")
     sw._sub = "sweep"
@@ -183,6 +196,20 @@ def _dispatch(args: argparse.Namespace) -> int:
         out = _check_out(args.out)
         compare(scenario, out, names, figures=not args.no_figures)
         print(f"table: {out / 'compare.md'}")
+        return 0
+    if args.cmd == "montecarlo":
+        from .controllers import CONTROLLERS
+        from .montecarlo import run_montecarlo
+
+        if args.controller not in CONTROLLERS:
+            raise ConfigError("--controller", args.controller,
+                              f"unknown controller; known: {', '.join(CONTROLLERS)}")
+        if args.seed < 0:
+            raise ConfigError("--seed", args.seed, "must be an integer >= 0")
+        out = _check_out(args.out)
+        run_montecarlo(out, cases=args.cases, seed=args.seed, base=args.base,
+                       workers=args.workers, dask=args.dask, progress=not args.no_progress)
+        print(f"table: {out / 'montecarlo.md'}")
         return 0
     if args.cmd == "sweep":
         from .sweep import run_study

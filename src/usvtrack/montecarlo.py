@@ -1,0 +1,154 @@
+"""The robustness Monte Carlo: two ready studies and ``usvtrack montecarlo``.
+
+Half the cases start anywhere within 25 m of the target (uniform over the disc) roughly facing it
+(|ψ_e(0)| ≤ π/3); half within 10 m with any heading. Every case draws ν(0) with |u|, |v| ≤ 0.5
+and |r| ≤ 0.2, k_d ∈ [0, 0.05], and for each channel δ ∈ [0.005, 0.2], τ_min ∈ [0.001, 0.02].
+``examples/montecarlo-facing.toml`` and ``examples/montecarlo-any-heading.toml`` are this module's
+:func:`study_text` for 1,000 cases (a test keeps them identical).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import PRESETS, dumps
+from .params import ConfigError
+from .study import loads_study
+
+__all__ = ["HALVES", "study_text", "run_montecarlo"]
+
+HALVES = {
+    "facing": dict(distance=25.0, heading=math.pi / 3, seed_offset=0,
+                   what="anywhere within 25 m of the target (uniform over the disc), roughly "
+                   "facing it\n# (|psi_e(0)| <= pi/3)"),
+    "any-heading": dict(distance=10.0, heading=math.pi, seed_offset=1,
+                        what="anywhere within 10 m of the target (uniform over the disc), with "
+                        "any heading"),
+}
+
+
+def study_text(half: str, cases: int = 1000, seed: int = 20261213, base: str = "paper-I") -> str:
+    """The study file of one half of a Monte Carlo of ``cases`` cases in all."""
+    h = HALVES[half]
+    n = cases // 2 if half == "facing" else cases - cases // 2
+    pi = repr(math.pi)
+    polar = (f"polar = {{ distance = [0.5, {h['distance']!r}], bearing = [-{pi}, {pi}], "
+             f"heading = [-{h['heading']!r}, {h['heading']!r}], area = true }}")
+    return f"""# Monte Carlo of the robustness study, half "{half}": {n} cases with the vessel
+# {h['what']}; random body velocities, disturbance amplitude and quantizer settings.
+#   usvtrack sweep THIS.toml --out DIR     then     usvtrack sweep report DIR
+# (usvtrack montecarlo runs both halves.) Change `base` to run it for another scenario.
+
+[study]
+name = "mc-{half}"
+base = "{base}"
+seed = {seed + h['seed_offset']}
+replicates = {n}
+
+[[vary]]
+{polar}
+
+[[vary]]
+field = "initial.u"
+uniform = [-0.5, 0.5]
+
+[[vary]]
+field = "initial.v"
+uniform = [-0.5, 0.5]
+
+[[vary]]
+field = "initial.r"
+uniform = [-0.2, 0.2]
+
+[[vary]]
+field = "disturbance.k_d"
+uniform = [0.0, 0.05]
+
+[[vary]]
+field = "quantizer.u.delta"
+uniform = [0.005, 0.2]
+
+[[vary]]
+field = "quantizer.u.tau_min"
+uniform = [0.001, 0.02]
+
+[[vary]]
+field = "quantizer.r.delta"
+uniform = [0.005, 0.2]
+
+[[vary]]
+field = "quantizer.r.tau_min"
+uniform = [0.001, 0.02]
+"""
+
+
+def _quantiles(x: np.ndarray) -> str:
+    x = x[np.isfinite(x)]
+    if not x.size:
+        return "— | — | — | — | —"
+    q = np.percentile(x, [0, 5, 50, 95, 100])
+    return " | ".join(f"{v:.4g}" for v in q)
+
+
+def run_montecarlo(out: str | Path, *, cases: int = 1000, seed: int = 20261213,
+                   base: str = "paper-I", workers: int | None = None, dask: str | None = None,
+                   progress: bool = True, echo=print) -> dict[str, Any]:
+    """Run both halves into ``out/<half>`` and write ``out/montecarlo.md``, the failures as
+    ready-to-run scenario files in ``out/failures/`` and each half's report and histograms."""
+    from .sweep import open_store, report, run_study
+
+    if base not in PRESETS:
+        raise ConfigError("--base", base, f"must be a preset: {', '.join(PRESETS)}")
+    if cases < 2:
+        raise ConfigError("--cases", cases, "must be an integer >= 2")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fail_dir = out / "failures"
+    shutil.rmtree(fail_dir, ignore_errors=True)
+    fail_dir.mkdir()
+    L = [f"# Monte Carlo, {cases} cases, base {base}, seed {seed}", "",
+         "Steady-state RMS of R_e is over the last 50 s of the 200 s horizon; transmissions per "
+         "second of each channel (an unquantized link sends 1000).", ""]
+    totals: dict[str, int] = {}
+    for half in HALVES:
+        text = study_text(half, cases, seed, base)
+        study = loads_study(text)
+        d = out / half
+        run_study(study, d, workers=workers, dask=dask, progress=progress, force_new=True)
+        report(d)
+        store = open_store(d)
+        try:
+            df = store.frame()
+        finally:
+            store.close()
+        counts = df["status"].value_counts().to_dict()
+        for k, v in counts.items():
+            totals[k] = totals.get(k, 0) + int(v)
+        L += [f"## {half} ({len(df)} cases)", "",
+              "| status | cases |", "|---|---|",
+              *[f"| {k} | {v} |" for k, v in sorted(counts.items())], "",
+              "| metric | min | p5 | median | p95 | max |", "|---|---|---|---|---|---|"]
+        for m in ("max_R_n", "rms_R_e_last_50s", "transmissions_per_s_u",
+                  "transmissions_per_s_r"):
+            L.append(f"| {m} | {_quantiles(np.asarray(df[m], dtype=float))} |")
+        L += ["", f"Histograms and scatter plots: [{half}/report.md]({half}/report.md).", ""]
+        bad = df[df["status"] != "ok"]
+        for cid in bad["case_id"]:
+            cfg = study.case(study.case_index(cid))[0]
+            name = f"{half}-{cid}"
+            (fail_dir / f"{name}.toml").write_text(dumps(cfg.replace(name=name)),
+                                                   encoding="utf-8")
+        echo(f"{half}: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    n_bad = sum(v for k, v in totals.items() if k != "ok")
+    L += ["## All cases", "", "| status | cases |", "|---|---|",
+          *[f"| {k} | {v} |" for k, v in sorted(totals.items())], "",
+          (f"{n_bad} failures, each as a ready-to-run scenario in `failures/` "
+           "(`usvtrack run failures/NAME.toml --out DIR`)." if n_bad else
+           "No failures: every case kept the bound with status ok.")]
+    (out / "montecarlo.md").write_text("\n".join(L) + "\n", encoding="utf-8")
+    return totals
