@@ -322,6 +322,6 @@ def test_montecarlo_command(tmp_path):
     for f in (out / "failures").glob("*.toml"):
         assert usvtrack.simulate(usvtrack.load_config(f)).status != "ok"
     bad = subprocess.run([sys.executable, "-m", "usvtrack", "montecarlo", "--controller",
-                          "robust", "--out", str(tmp_path / "x")], capture_output=True,
+                          "pid9", "--out", str(tmp_path / "x")], capture_output=True,
                          text=True)
     assert bad.returncode == 2 and "--controller" in bad.stderr

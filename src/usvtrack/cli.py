@@ -78,8 +78,9 @@ def _parser() -> argparse.ArgumentParser:
                         "failures as scenario files, histograms")
     mc._sub = "montecarlo"
     mc.add_argument("--controller", default="paper",
-                    help="controller to test (known: paper)")
-    mc.add_argument("--base", default="paper-I", help="base preset (default paper-I)")
+                    help="controller to test: paper or robust (the base preset's scenario "
+                    "under that controller)")
+    mc.add_argument("--base", default="I", help="base scenario I, II, III or IV (default I)")
     mc.add_argument("--cases", type=_positive_int, default=1000, metavar="N")
     mc.add_argument("--seed", type=int, default=20261213)
     mc.add_argument("--out", required=True)
@@ -207,7 +208,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         if args.seed < 0:
             raise ConfigError("--seed", args.seed, "must be an integer >= 0")
         out = _check_out(args.out)
-        run_montecarlo(out, cases=args.cases, seed=args.seed, base=args.base,
+        base = f"{args.controller}-{args.base.split('-')[-1]}"
+        run_montecarlo(out, cases=args.cases, seed=args.seed, base=base,
                        workers=args.workers, dask=args.dask, progress=not args.no_progress)
         print(f"table: {out / 'montecarlo.md'}")
         return 0

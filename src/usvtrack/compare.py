@@ -8,7 +8,8 @@ that one thing:
   (``controller.transform = "none"``: the law acts on R_e itself, V1 = R_e²/2);
 * ``known-quantizer`` — the quantizer assumed known: λ̂ fixed at λ = 1/(1 − δ) (c5 = c11 = 0);
 * ``static-log`` — a static logarithmic quantizer (no hysteresis) with the same δ and τ_min;
-* ``no-quantizer`` — the controller's commands reach the thrusters unquantized.
+* ``no-quantizer`` — the controller's commands reach the thrusters unquantized;
+* ``robust`` — the robust variant (``controller = "robust"``, the paper's gains otherwise).
 
 The base's actuator limits (``[actuator]``) apply to every variant.
 """
@@ -45,6 +46,14 @@ def _static(s: Scenario) -> Scenario:
     return s.replace(quantizer_u=conv(s.quantizer_u), quantizer_r=conv(s.quantizer_r))
 
 
+def _robust(s: Scenario) -> Scenario:
+    from .controllers import RobustControllerParams
+
+    base = {k: getattr(s.controller, k) for k in s.controller.field_names()
+            if k not in ("eps1", "eps2") and k in RobustControllerParams.field_names()}
+    return s.replace(controller_name="robust", controller=RobustControllerParams(**base))
+
+
 #: registry: variant name -> (description, transformation of the base scenario)
 VARIANTS: dict[str, tuple[str, Callable[[Scenario], Scenario]]] = {
     "paper": ("the base scenario as given", lambda s: s),
@@ -55,6 +64,7 @@ VARIANTS: dict[str, tuple[str, Callable[[Scenario], Scenario]]] = {
     "static-log": ("static logarithmic quantizer, no hysteresis", _static),
     "no-quantizer": ("commands sent unquantized",
                      lambda s: s.replace(quantizer_u=NoQuantizer(), quantizer_r=NoQuantizer())),
+    "robust": ("the robust variant (docs/robust.md)", _robust),
 }
 
 COMPARE_COLUMNS = ("variant", "status", "t_end", "max_R_n", "rms_R_e_last_50s", "effort_u",

@@ -107,6 +107,10 @@ class Scenario:
         if self.controller_name not in CONTROLLERS:
             raise ConfigError("controller.name", self.controller_name,
                               f"unknown controller; known: {', '.join(CONTROLLERS)}")
+        want = CONTROLLERS[self.controller_name].params_class
+        if type(self.controller) is not want:
+            raise ConfigError("controller", type(self.controller).__name__,
+                              f"controller {self.controller_name!r} takes {want.__name__}")
         if not self.R_e0 < self.b1_0:
             raise ConfigError(
                 "performance.b0", self.b1_0,
@@ -253,36 +257,47 @@ _PAPER = {  # SPEC.md §8: η(0) and k_d per scenario; ν(0) = 0
 }
 
 
-def paper_scenario(which: str, quantizer: str = "hlq") -> Scenario:
-    """The paper preset of Scenario ``which`` (``"I"`` … ``"IV"`` or ``"paper-I"`` …).
+def paper_scenario(which: str, quantizer: str = "hlq", controller: str = "paper") -> Scenario:
+    """The paper preset of Scenario ``which`` (``"I"`` … ``"IV"``, ``"paper-I"`` …).
 
     Parameters
     ----------
     which : str
-        Scenario numeral.
+        Scenario numeral (a ``paper-`` or ``robust-`` prefix is accepted).
     quantizer : str
         ``"hlq"`` (the paper), or ``"log"``/``"none"`` for comparison runs.
+    controller : str
+        ``"paper"`` (the published law), or ``"robust"`` for the same scenario under the
+        robust variant (``robust-I`` …; the paper's gains, the robust switches on).
     """
-    key = which.removeprefix("paper-")
+    key = which.removeprefix("paper-").removeprefix("robust-")
+    if which.startswith("robust-"):
+        controller = "robust"
     if key not in _PAPER:
         raise ConfigError("scenario", which, "must be one of I, II, III, IV (or paper-I …)")
     if quantizer not in QUANTIZERS:
         raise ConfigError("quantizer", quantizer, f"must be one of {', '.join(QUANTIZERS)}")
+    if controller not in CONTROLLERS:
+        raise ConfigError("controller", controller, f"must be one of {', '.join(CONTROLLERS)}")
     x0, y0, k_d = _PAPER[key]
     suffix = "" if quantizer == "hlq" else f"-{quantizer}"
     qcls = QUANTIZERS[quantizer]
     return Scenario(
-        name=f"paper-{key}{suffix}",
+        name=f"{controller}-{key}{suffix}",
         description=(f"Jiang et al. (2021) Scenario {key}: eta(0) = [{x0:g}, {y0:g}, 0.45], "
-                     f"nu(0) = 0, k_d = {k_d:g}; quantizer: {quantizer}"),
+                     f"nu(0) = 0, k_d = {k_d:g}; quantizer: {quantizer}; controller: "
+                     f"{controller}"),
         initial=InitialState(x=x0, y=y0, psi=0.45),
         disturbance=DisturbanceParams(k_d=k_d),
+        controller_name=controller,
+        controller=CONTROLLERS[controller].params_class(),
         quantizer_u=qcls(),
         quantizer_r=qcls(),
     )
 
 
-PRESETS: tuple[str, ...] = tuple(f"paper-{k}" for k in _PAPER)
+PRESETS: tuple[str, ...] = (tuple(f"paper-{k}" for k in _PAPER)
+                            + tuple(f"robust-{k}" for k in _PAPER))
 
 
 def preset(name: str) -> Scenario:

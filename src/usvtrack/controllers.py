@@ -20,9 +20,9 @@ import numpy as np
 
 from . import funnel, vessel
 from ._jit import kernel
-from .params import Params, param
+from .params import ConfigError, Params, param
 from .rbf import rbf_norm
-from .reference import target_rhs, tracking_errors
+from .reference import target_rhs, tracking_errors, wrap_angle
 
 __all__ = ["PaperController", "PaperControllerParams", "CONTROLLERS", "STATE_NAMES",
            "SIGNAL_NAMES"]
@@ -38,7 +38,12 @@ _GAINS = ("k1", "k2", "k3", "k4", "c1", "c2", "c3", "c4", "c5", "c6", "c7", "c8"
 (K1, K2, K3, K4, C1, C2, C3, C4, C5, C6, C7, C8, C9, C10, C11, C12, EPS1, EPS2, IOTA1, IOTA2,
  BETA1_0, D1_0, LAMBDA1_0, BETA2_0, D2_0, LAMBDA2_0, COS_MIN) = range(len(_GAINS))
 TRANSFORM = len(_GAINS)  # 1.0: tangent transform (17); 0.0: none (the law on R_e itself)
-N_PARAMS = len(_GAINS) + 1
+_ROBUST = ("standoff", "cos_eps", "projection", "lambda_lo", "lambda_hi", "estimate_max",
+           "crab")  # kernel order
+(RHO, COS_EPS, PROJ, LAM_LO, LAM_HI, EST_MAX, CRAB) = range(TRANSFORM + 1,
+                                                               TRANSFORM + 1 + len(_ROBUST))
+_ROBUST_OFF = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+N_PARAMS = TRANSFORM + 1 + len(_ROBUST)
 
 # ---- controller state layout --------------------------------------------------------------------
 STATE_NAMES = ("u_c", "r_c", "beta1_hat", "D1_hat", "lambda1_hat", "beta2_hat", "D2_hat",
@@ -100,9 +105,50 @@ class PaperControllerParams(Params):
                            "(V1 = R_e^2/2, no prescribed bound), for comparison")
 
     def to_array(self) -> np.ndarray:
-        """Kernel layout (``K1 … COS_MIN, TRANSFORM``)."""
+        """Kernel layout (``K1 … COS_MIN, TRANSFORM``, then the robust switches)."""
+        robust = [float(getattr(self, n, off)) for n, off in zip(_ROBUST, _ROBUST_OFF,
+                                                                  strict=True)]
         return np.array([getattr(self, n) for n in _GAINS]
-                        + [1.0 if self.transform == "tangent" else 0.0], dtype=np.float64)
+                        + [1.0 if self.transform == "tangent" else 0.0] + robust,
+                        dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class RobustControllerParams(PaperControllerParams):
+    """The paper's law with robust switches; each can be turned off (``0``) on its own.
+
+    The paper's gains are kept except the smoothing ε1 = ε2 = 1 (see ``docs/robust.md`` for the
+    reasoning behind every switch and the measured effect of each).
+    """
+
+    eps1: float = param(1.0, lo=0.0, lo_open=True,
+                        doc="(32)-(33) smoothing epsilon_1 (paper: 0.001)")
+    eps2: float = param(1.0, lo=0.0, lo_open=True,
+                        doc="(55)-(56) smoothing epsilon_2 (paper: 0.001)")
+    standoff: float = param(0.005, lo=0.0, unit="m",
+                            doc="(22) regulates R_e to this standoff instead of 0 (0: paper)")
+    cos_eps: float = param(0.05, lo=0.0,
+                           doc="(22) uses cos/(cos^2 + eps sin^2) for 1/cos (0: paper)")
+    crab: float = param(1.0, lo=0.0, hi=1.0,
+                        doc="1: (45) aims the course (heading + sideslip) at the target")
+    projection: float = param(1.0, lo=0.0, hi=1.0,
+                              doc="1: (36), (59) by projection onto [lambda_lo, lambda_hi]")
+    lambda_lo: float = param(1.0, lo=0.0, doc="lower projection bound of lambda_hat")
+    lambda_hi: float = param(2.0, lo=0.0, doc="upper projection bound of lambda_hat")
+    estimate_max: float = param(0.0, lo=0.0,
+                                doc="> 0: also (34), (35), (57), (58) by projection onto "
+                                "[0, estimate_max] (0: the paper's leakage)")
+
+    def validate(self) -> None:
+        if self.projection and not self.lambda_lo <= self.lambda_hi:
+            raise ConfigError("controller.lambda_hi", self.lambda_hi,
+                              f"must be >= controller.lambda_lo = {self.lambda_lo:g}")
+        if self.projection and not self.lambda_lo <= self.lambda1_hat0 <= self.lambda_hi:
+            raise ConfigError("controller.lambda1_hat0", self.lambda1_hat0,
+                              "must lie in [lambda_lo, lambda_hi] with projection on")
+        if self.projection and not self.lambda_lo <= self.lambda2_hat0 <= self.lambda_hi:
+            raise ConfigError("controller.lambda2_hat0", self.lambda2_hat0,
+                              "must lie in [lambda_lo, lambda_hi] with projection on")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -129,14 +175,26 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
     if not ok:
         return (PP_VIOLATED, D_RN, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e,
                 sin_e, math.nan, math.nan)
-    if abs(cos_e) < pc[COS_MIN]:
+    eps_c = pc[COS_EPS]
+    if eps_c == 0.0 and abs(cos_e) < pc[COS_MIN]:
         return (SINGULAR, D_COS, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e,
                 sin_e, math.nan, math.nan)
+    R_t_ref = 0.0
+    if pc[RHO] > 0.0:  # robust: rest at R_e = standoff, not at the singular R_e = 0
+        R_t_ref = math.tan(0.5 * math.pi * min(pc[RHO] / b1, 0.5))
     # (22): alpha_u = (k1 R_t - R_n b1' + xd' cos psi_r + yd' sin psi_r - v sin psi_e)/cos psi_e
-    alpha_u = (pc[K1] * R_t - R_n * b1_dot + xd_dot * cos_r + yd_dot * sin_r
-               - v * sin_e) / cos_e
-    alpha_r = pc[K3] * psi_e + psi_r_dot  # (45)
-    return (OK, D_NONE, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,
+    num = (pc[K1] * (R_t - R_t_ref) - R_n * b1_dot + xd_dot * cos_r + yd_dot * sin_r
+           - v * sin_e)
+    if eps_c > 0.0:  # robust: bounded division, exact when the bow is on the line of sight
+        alpha_u = num * cos_e / (cos_e * cos_e + eps_c * sin_e * sin_e)
+    else:
+        alpha_u = num / cos_e
+    psi_y = psi_e
+    if pc[CRAB] != 0.0:  # robust: aim the course, not the bow, at the target (sideslip beta)
+        beta = math.atan2(v, max(abs(u), 0.1))
+        psi_y = wrap_angle(psi_e - beta)
+    alpha_r = pc[K3] * psi_y + psi_r_dot  # (45)
+    return (OK, D_NONE, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_y, psi_r_dot, cos_e, sin_e,
             alpha_u, alpha_r)
 
 
@@ -201,6 +259,23 @@ def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, prbf):
     sig = (R_e, R_n, b1, R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, u_e, r_e, h, eta_t,
            eta_r, tau_u_star, tau_r_star, tau_u, tau_r)
     # forward Euler over one sample: filters and the six adaptive laws
+    if pc[PROJ] != 0.0:  # robust: projection onto bounds instead of leakage
+        emax = pc[EST_MAX]
+        if emax > 0.0:  # beta_hat, D_hat projected onto [0, emax], no leakage
+            b1n = _proj(beta1 + Ts * pc[C1] * h * abs(u_e), 0.0, emax)
+            D1n = _proj(D1h + Ts * pc[C3] * abs(u_e), 0.0, emax)
+            b2n = _proj(beta2 + Ts * pc[C7] * h * abs(r_e), 0.0, emax)
+            D2n = _proj(D2h + Ts * pc[C9] * abs(r_e), 0.0, emax)
+        else:  # the paper's (34), (35), (57), (58)
+            b1n = beta1 + Ts * pc[C1] * (h * abs(u_e) - pc[C2] * beta1)
+            D1n = D1h + Ts * pc[C3] * (abs(u_e) - pc[C4] * D1h)
+            b2n = beta2 + Ts * pc[C7] * (h * abs(r_e) - pc[C8] * beta2)
+            D2n = D2h + Ts * pc[C9] * (abs(r_e) - pc[C10] * D2h)
+        nxt = (u_c + Ts * uc_dot, r_c + Ts * rc_dot, b1n, D1n,
+               _proj(lam1 + Ts * pc[C5] * u_e * tau_u_star, pc[LAM_LO], pc[LAM_HI]),
+               b2n, D2n,
+               _proj(lam2 + Ts * pc[C11] * r_e * tau_r_star, pc[LAM_LO], pc[LAM_HI]))
+        return OK, D_NONE, tau_u, tau_r, sig, nxt
     nxt = (u_c + Ts * uc_dot,
            r_c + Ts * rc_dot,
            beta1 + Ts * pc[C1] * (h * abs(u_e) - pc[C2] * beta1),  # (34)
@@ -210,6 +285,12 @@ def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, prbf):
            D2h + Ts * pc[C9] * (abs(r_e) - pc[C10] * D2h),  # (58)
            lam2 + Ts * pc[C11] * (r_e * tau_r_star - pc[C12] * lam2))  # (59)
     return OK, D_NONE, tau_u, tau_r, sig, nxt
+
+
+@kernel
+def _proj(y, lo, hi):
+    """``y`` kept in ``[lo, hi]`` (projection of an adaptive law; Ioannou & Sun 1996)."""
+    return lo if y < lo else (hi if y > hi else y)
 
 
 class PaperController:
@@ -257,4 +338,11 @@ def _tuple(x) -> tuple[float, ...]:
 
 
 #: registry: config name -> controller class
-CONTROLLERS: dict[str, type] = {"paper": PaperController}
+class RobustController(PaperController):
+    """The paper's structure with the robust switches of :class:`RobustControllerParams`."""
+
+    name: ClassVar[str] = "robust"
+    params_class: ClassVar[type] = RobustControllerParams
+
+
+CONTROLLERS: dict[str, type] = {"paper": PaperController, "robust": RobustController}

@@ -103,7 +103,7 @@ def run_montecarlo(out: str | Path, *, cases: int = 1000, seed: int = 20261213,
     from .sweep import open_store, report, run_study
 
     if base not in PRESETS:
-        raise ConfigError("--base", base, f"must be a preset: {', '.join(PRESETS)}")
+        raise ConfigError("--base", base, f"must be one of {', '.join(PRESETS)}")
     if cases < 2:
         raise ConfigError("--cases", cases, "must be an integer >= 2")
     out = Path(out)
