@@ -305,5 +305,7 @@ def render_report(results: dict[str, RunRecord], mech: dict[str, Any], figures: 
           "figures); `summaries.json` collects every summary and the measured mechanism; "
           "`figures/` holds the four-scenario overlays (`none_` prefix: without quantization).",
           "", "To rerun one case: `usvtrack config paper-II > II.toml && usvtrack run II.toml "
-          "--out II`.", ""]
+          "--out II`. The failure modes are analysed further in the repository's "
+          "`docs/failure-modes.md`; a robust variant of the law that keeps the bound in all four "
+          "scenarios (`usvtrack run robust-II --out DIR`) is described in `docs/robust.md`.", ""]
     return "\n".join(L)
