@@ -6,8 +6,12 @@ control) and three adaptive laws. Its state — both filter outputs and all six 
 explicit array (layout :data:`STATE_NAMES`) that the simulation logs; nothing is hidden in
 attributes. Filters and estimates advance by forward Euler over one control sample (SPEC.md §9).
 
+:class:`RobustController` is the same law with the switches of
+:class:`RobustControllerParams` turned on (``docs/robust.md``); with all of them off it is the
+paper's law to the bit.
+
 The per-sample equations are written once, as compiled functions (:func:`paper_init`,
-:func:`paper_step`); the Python methods of :class:`PaperController` call the same functions.
+:func:`paper_step`); the Python methods of the controllers call the same functions.
 """
 
 from __future__ import annotations
@@ -159,7 +163,8 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
     """Errors, transform and virtual laws (22), (45) at time ``t``.
 
     ``xs = [x, y, psi, u, v, r, x_d, y_d, psi_d]``. Returns ``(status, detail, R_e, R_n, b1,
-    R_t, Γ_R, ψ_r, ψ_e, ψ̇_r, cos ψ_e, sin ψ_e, α_u, α_r)``.
+    R_t, Γ_R, ψ_r, ψ_e, ψ̇_r, cos ψ_e, sin ψ_e, α_u, α_r, ψ_y)`` where ``ψ_y`` is the yaw
+    channel's error: ``ψ_e`` for the paper's law, the course error with the robust ``crab``.
     """
     x, y, psi, u, v = xs[0], xs[1], xs[2], xs[3], xs[4]
     x_d, y_d, psi_d = xs[6], xs[7], xs[8]
@@ -174,11 +179,11 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
         b1_dot = 0.0
     if not ok:
         return (PP_VIOLATED, D_RN, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e,
-                sin_e, math.nan, math.nan)
+                sin_e, math.nan, math.nan, psi_e)
     eps_c = pc[COS_EPS]
     if eps_c == 0.0 and abs(cos_e) < pc[COS_MIN]:
         return (SINGULAR, D_COS, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e,
-                sin_e, math.nan, math.nan)
+                sin_e, math.nan, math.nan, psi_e)
     R_t_ref = 0.0
     if pc[RHO] > 0.0:  # robust: rest at R_e = standoff, not at the singular R_e = 0
         R_t_ref = math.tan(0.5 * math.pi * min(pc[RHO] / b1, 0.5))
@@ -194,8 +199,8 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
         beta = math.atan2(v, max(abs(u), 0.1))
         psi_y = wrap_angle(psi_e - beta)
     alpha_r = pc[K3] * psi_y + psi_r_dot  # (45)
-    return (OK, D_NONE, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_y, psi_r_dot, cos_e, sin_e,
-            alpha_u, alpha_r)
+    return (OK, D_NONE, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,
+            alpha_u, alpha_r, psi_y)
 
 
 @kernel
@@ -218,7 +223,7 @@ def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, prbf):
     tuples, plain values to the compiler.
     """
     (status, detail, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,
-     alpha_u, alpha_r) = _virtual_controls(t, xs, pc, pv, pt, pf)
+     alpha_u, alpha_r, psi_y) = _virtual_controls(t, xs, pc, pv, pt, pf)
     nan = math.nan
     if status != OK:
         sig = (R_e, R_n, b1, R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, nan, nan, nan, nan,
@@ -248,7 +253,7 @@ def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, prbf):
     tau_u = m11 * lam1 * tau_u_star  # (31)
 
     # yaw channel (54)-(59)
-    eta_r = rc_dot - ((m11 - m22) / m33) * u * v + psi_e
+    eta_r = rc_dot - ((m11 - m22) / m33) * u * v + psi_y
     bh2 = beta2 * beta2 * h * h
     k_r = bh2 / math.sqrt(bh2 * r_e * r_e + eps2) + D2h * D2h / math.sqrt(
         D2h * D2h * r_e * r_e + eps2)  # (56)
