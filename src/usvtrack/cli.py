@@ -1,4 +1,4 @@
-"""Command line: ``usvtrack config | run | paper | presets | sweep``.
+"""usvtrack: simulate and evaluate trajectory tracking of underactuated USVs.
 
 Exit status: 0 success; 1 a run finished with a non-``ok`` status (its outputs are written);
 2 bad input (one line on stderr naming the field, the value and what is allowed).
