@@ -46,6 +46,8 @@ def test_braking_need_separates_I_from_II(paper_run):
 def test_leakage_sets_lambda_hat_far_below_lambda(paper_run):
     """(36): with c6 = 5 the estimate rests at <u_e tau_u*>/c6, ~400 times below 1/(1-delta)."""
     r = paper_run("I")
+    assert usvtrack.load_config(EXAMPLES / "leakage.toml").replace(
+        name="paper-I", description=r.config.description) == r.config
     last = r.t >= 180.0
     c6 = r.config.controller.c6
     eq = np.mean(r["u_e"][last] * r["tau_u_star"][last]) / c6
@@ -78,6 +80,14 @@ def test_orbit_example():
     assert np.abs(r["v"][before]).max() > 0.5
     assert np.abs(r["r"][before]).max() > 2.0
     np.testing.assert_allclose(r["r"][before], r["psi_r_dot"][before], atol=1.0)
+
+
+def test_target_astern_recovers():
+    """Starting with the target dead astern is not a failure by itself: (22) reverses, the
+    vessel turns through psi_e = pi/2 between samples and recovers."""
+    r = usvtrack.simulate(usvtrack.load_config(EXAMPLES / "target-astern.toml"))
+    assert abs(abs(r["psi_e"][0]) - math.pi) < 1e-9
+    assert r.ok and r.summary["rms_R_e_last_50s"] < 0.01
 
 
 def test_perpendicular_example():
