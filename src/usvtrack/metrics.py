@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["summarize", "rms", "transmission_rate", "SUMMARY_KEYS"]
+__all__ = ["summarize", "required_surge_thrust", "failure_mechanism", "SUMMARY_KEYS"]
 
 #: keys of every summary (and of ``summary.json``), in order
 SUMMARY_KEYS = ("scenario", "status", "message", "t_end", "samples", "max_R_n",
@@ -55,20 +55,6 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
         "controller": config.controller_name,
         "failure": failure,
     }
-
-
-def rms(x: np.ndarray) -> float:
-    """Root mean square."""
-    x = np.asarray(x, dtype=float)
-    return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
-
-
-def transmission_rate(q: np.ndarray, dt: float) -> float:
-    """Changes per second of a sampled quantizer output (first sample compared with 0)."""
-    from .quantizer import transmissions
-
-    q = np.asarray(q, dtype=float)
-    return transmissions(q) / (q.size * dt) if q.size else float("nan")
 
 
 def target_bearing_ahead(result: Any) -> np.ndarray:

@@ -32,11 +32,20 @@ HALVES = {
 }
 
 
+#: the draws every case makes besides its position: (field, low, high), uniform
+_UNIFORM = (("initial.u", -0.5, 0.5), ("initial.v", -0.5, 0.5), ("initial.r", -0.2, 0.2),
+            ("disturbance.k_d", 0.0, 0.05),
+            ("quantizer.u.delta", 0.005, 0.2), ("quantizer.u.tau_min", 0.001, 0.02),
+            ("quantizer.r.delta", 0.005, 0.2), ("quantizer.r.tau_min", 0.001, 0.02))
+
+
 def study_text(half: str, cases: int = 1000, seed: int = 20261213, base: str = "paper-I") -> str:
     """The study file of one half of a Monte Carlo of ``cases`` cases in all."""
     h = HALVES[half]
     n = cases // 2 if half == "facing" else cases - cases // 2
     pi = repr(math.pi)
+    uniform = "".join(f'\n[[vary]]\nfield = "{f}"\nuniform = [{lo!r}, {hi!r}]\n'
+                      for f, lo, hi in _UNIFORM)
     polar = (f"polar = {{ distance = [0.5, {h['distance']!r}], bearing = [-{pi}, {pi}], "
              f"heading = [-{h['heading']!r}, {h['heading']!r}], area = true }}")
     return f"""# Monte Carlo of the robustness study, half "{half}": {n} cases with the vessel
@@ -52,39 +61,7 @@ replicates = {n}
 
 [[vary]]
 {polar}
-
-[[vary]]
-field = "initial.u"
-uniform = [-0.5, 0.5]
-
-[[vary]]
-field = "initial.v"
-uniform = [-0.5, 0.5]
-
-[[vary]]
-field = "initial.r"
-uniform = [-0.2, 0.2]
-
-[[vary]]
-field = "disturbance.k_d"
-uniform = [0.0, 0.05]
-
-[[vary]]
-field = "quantizer.u.delta"
-uniform = [0.005, 0.2]
-
-[[vary]]
-field = "quantizer.u.tau_min"
-uniform = [0.001, 0.02]
-
-[[vary]]
-field = "quantizer.r.delta"
-uniform = [0.005, 0.2]
-
-[[vary]]
-field = "quantizer.r.tau_min"
-uniform = [0.001, 0.02]
-"""
+{uniform}"""
 
 
 def _quantiles(x: np.ndarray) -> str:

@@ -124,11 +124,10 @@ def run_paper(out: str | Path, *, log_every: int = 1, csv_every: int = 10,
         if figures:
             for f in extra:
                 f.result()
-    mech = {n: r.mechanism for n, r in runs.items()}
     (out / "summaries.json").write_text(json.dumps(
         {n: {"summary": r.summary, "mechanism": r.mechanism}
          for n, r in {**runs, **diagnostics}.items()}, indent=2) + "\n", encoding="utf-8")
-    (out / "report.md").write_text(render_report(runs, mech, figures, csv_every, diagnostics),
+    (out / "report.md").write_text(render_report(runs, figures, csv_every, diagnostics),
                                    encoding="utf-8")
     echo(f"report: {out / 'report.md'}")
     return runs
@@ -200,7 +199,7 @@ _LOS_MECHANISM = [
 ]
 
 
-def render_report(results: dict[str, RunRecord], mech: dict[str, Any], figures: bool,
+def render_report(results: dict[str, RunRecord], figures: bool,
                   csv_every: int, diagnostics: dict[str, RunRecord] | None = None) -> str:
     """The Markdown report (tables, verdicts, the failure mechanism with measured numbers)."""
     from . import __version__
@@ -252,6 +251,7 @@ def render_report(results: dict[str, RunRecord], mech: dict[str, Any], figures: 
                   f"![forces {d}]({d}/fig8_forces.png)", "",
                   f"All figures of this run: `{d}/fig2_…fig8_*.png`; without quantization: "
                   f"`{d}-none/`.", ""]
+    mech = {n: r.mechanism for n, r in results.items()}
     failing = [n for n, m in mech.items() if m is not None]
     L += ["## Where the published law fails, and why", ""]
     if not failing:
