@@ -325,3 +325,15 @@ def test_montecarlo_command(tmp_path):
                           "pid9", "--out", str(tmp_path / "x")], capture_output=True,
                          text=True)
     assert bad.returncode == 2 and "--controller" in bad.stderr
+
+
+def test_store_killed_before_its_schema_resumes(tmp_path):
+    """A run killed right after creating results.sqlite, before any table existed."""
+    p = write_study(tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    sqlite3.connect(out / "results.sqlite").close()  # an empty database file
+    with pytest.raises(ConfigError, match="holds no study"):
+        open_store(out)
+    res = run_study(p, out, workers=1, progress=False)
+    assert res["remaining"] == 0 and len(table(out)) == 10

@@ -58,18 +58,19 @@ class Store:
         return '"' + name.replace('"', '""') + '"'
 
     def create(self) -> None:
+        """Schema and study identity, in one transaction: a process killed while creating the
+        store leaves either nothing or the whole schema."""
         cols = ", ".join(f"{self._q(c)}" for c in self.columns)
         cols = (cols + ", ") if cols else ""
-        self.db.executescript(f"""
-            CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT);
-            CREATE TABLE IF NOT EXISTS cases (
+        with self.transaction():
+            self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            self.db.execute(f"""
+                CREATE TABLE IF NOT EXISTS cases (
                 case_id TEXT PRIMARY KEY, idx INTEGER UNIQUE, seed TEXT, {cols}
                 status TEXT, message TEXT, t_end REAL, samples INTEGER, max_R_n REAL,
                 rms_R_e_last_50s REAL, final_R_e REAL, transmissions_u INTEGER,
                 transmissions_r INTEGER, transmissions_per_s_u REAL, transmissions_per_s_r REAL,
-                failure TEXT, wall_s REAL);
-        """)
-        with self.transaction():
+                failure TEXT, wall_s REAL)""")
             for k, v in (("digest", self.study.digest), ("study", self.study.text),
                          ("name", self.study.name), ("n_cases", str(self.study.n_cases)),
                          ("columns", json.dumps(list(self.columns)))):
@@ -86,8 +87,9 @@ class Store:
         self.db.execute("COMMIT")
 
     def meta(self, key: str) -> str | None:
-        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-        return None if row is None else row[0]
+        """A value of the ``meta`` table (``None`` if absent, or if the store has no schema yet:
+        a run killed before it committed one)."""
+        return _meta(self.db, key)
 
     def finished(self) -> set[int]:
         return {r[0] for r in self.db.execute("SELECT idx FROM cases")}
@@ -110,6 +112,14 @@ class Store:
 
     def close(self) -> None:
         self.db.close()
+
+
+def _meta(db: sqlite3.Connection, key: str) -> str | None:
+    try:
+        row = db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+    except sqlite3.OperationalError:  # no meta table
+        return None
+    return None if row is None else row[0]
 
 
 def _sql(v: Any) -> Any:
@@ -135,9 +145,11 @@ def open_store(out: str | Path, study: Study | None = None, *, force_new: bool =
             raise ConfigError("DIR", str(out), f"holds no study ({STORE} not found)")
         db = sqlite3.connect(path)
         try:
-            text = db.execute("SELECT value FROM meta WHERE key='study'").fetchone()[0]
+            text = _meta(db, "study")
         finally:
             db.close()
+        if text is None:
+            raise ConfigError("DIR", str(out), f"holds no study ({STORE} has no study recorded)")
         root = out / ".study-root"
         study = loads_study(text, root.read_text().strip() if root.exists() else out)
         return Store(path, study)
