@@ -7,7 +7,7 @@ import pytest
 
 import usvtrack
 from usvtrack import ConfigError
-from usvtrack.quantizer import HysteresisLogQuantizer, NoQuantizer
+from usvtrack.control.quantizer import HysteresisLogQuantizer, NoQuantizer
 
 
 def _cases(n=12, T=3.0):
@@ -67,7 +67,7 @@ def test_structure_must_match():
 
 
 def test_summary_has_the_summary_json_keys():
-    from usvtrack.metrics import SUMMARY_KEYS
+    from usvtrack.sim.metrics import SUMMARY_KEYS
 
     s = usvtrack.simulate_batch(_cases(1), workers=1)[0]
     assert tuple(s) == SUMMARY_KEYS

@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 
 import usvtrack
-from usvtrack.controllers import PaperController
-from usvtrack.quantizer import HysteresisLogQuantizer, quantizer_init, quantizer_step
-from usvtrack.simulate import kernel_args, rk4_step
+from usvtrack.control.quantizer import HysteresisLogQuantizer, quantizer_init, quantizer_step
+from usvtrack.models.disturbance import sinusoid_stages
+from usvtrack.sim.compose import loop_module
+from usvtrack.sim.machine import ControllerMachine
+from usvtrack.sim.simulate import kernel_args
 
 
 def _short(which="I", T=2.0, **sim):
@@ -20,14 +22,15 @@ def _short(which="I", T=2.0, **sim):
 
 
 def test_state_machine_loop_equals_compiled_loop():
-    """A Python loop over PaperController.init/step, the quantizers and rk4_step reproduces the
-    compiled simulation bit for bit."""
+    """A Python loop over the controller's init/step (as a state machine), the quantizers and
+    rk4_step reproduces the compiled simulation bit for bit."""
     cfg = _short(T=1.5)
     res = usvtrack.simulate(cfg)
-    ctrl = PaperController(cfg.controller, cfg.vessel, cfg.target, cfg.performance, cfg.rbf)
+    ctrl = ControllerMachine(cfg)
     args = kernel_args(cfg)
-    xs = args.xs0
-    pv, pt, pd = args.pv, args.pt, args.pd
+    rk4_step = loop_module(cfg).rk4_step
+    xs = args.eta_nu0 + cfg.eta_d0
+    pv, pt, pd = args.pv, args.pr, args.pd
     pqu, pqr = args.pqu, args.pqr
     Ts = cfg.simulation.Ts
     cs = ctrl.init(0.0, xs)
@@ -39,11 +42,11 @@ def test_state_machine_loop_equals_compiled_loop():
         (tau_u, tau_r), nxt, sig, status = ctrl.step(t, Ts, xs, cs)
         assert status == "ok"
         assert res["tau_u"][k] == tau_u and res["tau_r"][k] == tau_r
-        assert res["R_e"][k] == sig["R_e"] and res["psi_e"][k] == sig["psi_e"]
+        assert res["R_t"][k] == sig["R_t"] and res["psi_e"][k] == sig["psi_e"]
         Qu, qs_u = quantizer_step(tau_u, qs_u, pqu)
         Qr, qs_r = quantizer_step(tau_r, qs_r, pqr)
         assert res["Q_tau_u"][k] == Qu and res["Q_tau_r"][k] == Qr
-        xs = rk4_step(t, Ts, xs, Qu, Qr, pv, pt, pd)
+        xs = rk4_step(t, Ts, xs, Qu, Qr, sinusoid_stages(t, Ts, (), pd), pv, pt)
         cs = nxt
 
 
@@ -119,7 +122,7 @@ def test_scenario_I_headline(paper_run):
     assert np.all(r["R_e"] < r["b1"])
     assert s["rms_R_e_last_50s"] < 0.05
     assert s["transmissions_per_s_u"] < 50 and s["transmissions_per_s_r"] < 200
-    for name, est in r.estimates().items():
+    for name, est in list(r.controller_state().items())[2:]:
         assert np.isfinite(est).all() and np.abs(est).max() < 100, name
     # the comparison run without quantization sends every sample
     n = paper_run("I", "none").summary

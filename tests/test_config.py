@@ -39,7 +39,7 @@ def test_template_is_commented_and_complete():
     text = dumps(paper_scenario("II"))
     assert "# (22) gain on R_t" in text and "range (0, 1)" in text
     data = tomllib.loads(text)
-    assert set(data) == {"scenario", "vessel", "target", "initial", "disturbance", "performance",
+    assert set(data) == {"scenario", "vessel", "reference", "initial", "disturbance", "performance",
                          "controller", "rbf", "quantizer", "actuator", "simulation"}
     assert len(data["rbf"]["centres"]) == 7
 

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import usvtrack
-from usvtrack.compare import VARIANTS, variant
-from usvtrack.metrics import failure_mechanism, required_surge_thrust
+from usvtrack.sim.metrics import failure_mechanism, required_surge_thrust
+from usvtrack.studies.compare import VARIANTS, variant
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -149,7 +149,7 @@ def test_compare_command(tmp_path):
 
 
 def test_polar_heading_in_study_is_relative_to_line_of_sight():
-    from usvtrack.study import loads_study
+    from usvtrack.studies.study import loads_study
 
     s = loads_study('[study]\nbase = "paper-I"\nseed = 1\n[[vary]]\n'
                     'polar = { distance = [5.0, 5.0], heading = [0.3, 0.3] }\n')

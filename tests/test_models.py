@@ -8,11 +8,14 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from usvtrack import vessel
-from usvtrack.disturbance import DisturbanceParams
-from usvtrack.rbf import RBFParams, feature_norm, rbf_norm
-from usvtrack.reference import TargetParams, target_state, tracking_errors, wrap_angle
-from usvtrack.simulate import rk4_step
+import usvtrack
+from usvtrack.control.rbf import RBFParams, feature_norm, rbf_norm
+from usvtrack.models import vessel
+from usvtrack.models.disturbance import DisturbanceParams, sinusoid_stages
+from usvtrack.models.reference import TargetParams, target_state, tracking_errors, wrap_angle
+from usvtrack.sim.compose import loop_module
+
+rk4_step = loop_module(usvtrack.paper_scenario("I")).rk4_step
 
 VP = vessel.VesselParams()
 vel = st.floats(-3.0, 3.0)
@@ -37,7 +40,8 @@ def _integrate(xs, h, n, Qu=0.0, Qr=0.0, k_d=0.0, target=None):
     xs = tuple(float(x) for x in xs)
     out = [xs]
     for k in range(n):
-        xs = rk4_step(k * h, h, xs, Qu, Qr, pv, pt, pd)
+        w = sinusoid_stages(k * h, h, (), pd)
+        xs = rk4_step(k * h, h, xs, Qu, Qr, w, pv, pt)
         out.append(xs)
     return np.array(out)
 
@@ -97,11 +101,11 @@ def test_psi_r_dot_matches_numerical_derivative():
     tp = TargetParams()
     h = 1e-3
     traj = _integrate([-5, -5, 0.45, 0.4, 0.1, 0.02, *tp.initial_state], h, 3000, Qu=0.05)
-    from usvtrack.reference import target_rhs
+    from usvtrack.models.reference import target_rhs
 
     psi_r, rate = [], []
     for s in traj:
-        xd, yd, Rd = target_rhs(s[8], tp.kernel_params())
+        xd, yd, Rd = target_rhs(0.0, math.cos(s[8]), math.sin(s[8]), s[6:9], tp.kernel_params())
         e = tracking_errors(s[0], s[1], s[2], s[3], s[4], s[6], s[7], s[8], xd, yd, Rd)
         psi_r.append(e[3])
         rate.append(e[5])

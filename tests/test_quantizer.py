@@ -11,7 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usvtrack import ConfigError, quantize
-from usvtrack.quantizer import HysteresisLogQuantizer, LogQuantizer, NoQuantizer, transmissions
+from usvtrack.control.quantizer import (
+    HysteresisLogQuantizer,
+    LogQuantizer,
+    NoQuantizer,
+    transmissions,
+)
 
 deltas = st.floats(0.005, 0.5)
 tau_mins = st.floats(1e-4, 0.1)

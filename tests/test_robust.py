@@ -7,9 +7,9 @@ import pytest
 
 import usvtrack
 from usvtrack import ConfigError
-from usvtrack.controllers import RobustControllerParams
-from usvtrack.montecarlo import study_text
-from usvtrack.study import loads_study
+from usvtrack.control.paper import RobustControllerParams
+from usvtrack.studies.montecarlo import study_text
+from usvtrack.studies.study import loads_study
 
 
 @pytest.mark.parametrize("which", ["I", "II", "III", "IV"])

@@ -16,8 +16,8 @@ import pytest
 
 import usvtrack
 from usvtrack import ConfigError
-from usvtrack.study import loads_study
-from usvtrack.sweep import export, open_store, report, run_study
+from usvtrack.studies.study import loads_study
+from usvtrack.studies.sweep import export, open_store, report, run_study
 
 STUDY = """
 [study]
@@ -289,7 +289,7 @@ def test_bad_dask_address_creates_nothing(tmp_path):
 def test_montecarlo_examples_match_the_shipped_study():
     from pathlib import Path
 
-    from usvtrack.montecarlo import HALVES, study_text
+    from usvtrack.studies.montecarlo import HALVES, study_text
 
     ex = Path(__file__).resolve().parents[1] / "examples"
     for half in HALVES:

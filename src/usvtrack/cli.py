@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .params import ConfigError
+from .core.params import ConfigError
 
 __all__ = ["main"]
 
@@ -63,6 +63,10 @@ def _parser() -> argparse.ArgumentParser:
 
     ls = sub.add_parser("presets", help="list the built-in presets")
     ls._sub = "presets"
+
+    co = sub.add_parser("components", help="list every registered component by kind, with its "
+                        "description and source")
+    co._sub = "components"
 
     cp = sub.add_parser("compare", help="one scenario under several controller/quantizer "
                         "variants: overlay figures and a table")
@@ -156,6 +160,14 @@ def _dispatch(args: argparse.Namespace) -> int:
         for name in cfg.PRESETS:
             print(f"{name:<10} {cfg.preset(name).description}")
         return 0
+    if args.cmd == "components":
+        from . import REGISTRIES
+
+        for kind, reg in REGISTRIES.items():
+            print(f"{kind} ({reg.key} = ...):")
+            for name, comp in reg.items():
+                print(f"  {name:<12} {comp.description}  [{comp.source}]")
+        return 0
     if args.cmd == "config":
         if args.preset not in cfg.PRESETS:
             raise ConfigError("preset", args.preset,
@@ -165,12 +177,12 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.cmd == "run":
         scenario = cfg.load_config(args.config)
         out = _check_out(args.out)
-        from .simulate import simulate
+        from .sim.simulate import simulate
 
         result = simulate(scenario, log_every=args.log_every)
         result.save(out)
         if not args.no_figures:
-            from .plots import save_figures
+            from .outputs.plots import save_figures
 
             save_figures(result, out)
         s = result.summary
@@ -183,12 +195,12 @@ def _dispatch(args: argparse.Namespace) -> int:
         return 0 if result.ok else 1
     if args.cmd == "paper":
         out = _check_out(args.out)
-        from .report import run_paper
+        from .outputs.report import run_paper
 
         run_paper(out, csv_every=args.csv_every, figures=not args.no_figures)
         return 0
     if args.cmd == "compare":
-        from .compare import VARIANTS, compare, variant
+        from .studies.compare import VARIANTS, compare, variant
 
         scenario = cfg.load_config(args.scenario)
         names = [n.strip() for n in args.variants.split(",")] if args.variants else list(VARIANTS)
@@ -199,12 +211,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"table: {out / 'compare.md'}")
         return 0
     if args.cmd == "montecarlo":
-        from .controllers import CONTROLLERS
-        from .montecarlo import run_montecarlo
+        from .studies.montecarlo import run_montecarlo
 
-        if args.controller not in CONTROLLERS:
-            raise ConfigError("--controller", args.controller,
-                              f"unknown controller; known: {', '.join(CONTROLLERS)}")
+        if args.controller not in ("paper", "robust"):
+            raise ConfigError("--controller", args.controller, "must be one of paper, robust")
         if args.seed < 0:
             raise ConfigError("--seed", args.seed, "must be an integer >= 0")
         out = _check_out(args.out)
@@ -214,7 +224,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(f"table: {out / 'montecarlo.md'}")
         return 0
     if args.cmd == "sweep":
-        from .sweep import run_study
+        from .studies.sweep import run_study
 
         out = _check_out(args.out)
         res = run_study(args.study, out, workers=args.workers, dask=args.dask,
@@ -224,19 +234,19 @@ def _dispatch(args: argparse.Namespace) -> int:
               f"({res['ran']} run now)")
         return 0
     if args.cmd == "sweep-rerun":
-        from .sweep import rerun_case
+        from .studies.sweep import rerun_case
 
         dest = _check_out(args.out)
         r = rerun_case(args.dir, args.case, dest, figures=not args.no_figures)
         print(f"{args.case}: {r.status} — {r.message}; outputs in {dest}")
         return 0 if r.ok else 1
     if args.cmd == "sweep-export":
-        from .sweep import export
+        from .studies.sweep import export
 
         print(export(args.dir, args.format, args.to))
         return 0
     if args.cmd == "sweep-report":
-        from .sweep import report
+        from .studies.sweep import report
 
         print(report(args.dir))
         return 0

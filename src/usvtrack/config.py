@@ -1,22 +1,25 @@
-"""Scenarios: the complete, validated configuration of one run, and its TOML form.
+"""Scenarios: the complete, validated configuration of one run, assembled from components.
 
-A scenario file has one table per concept::
+A scenario file has one table per part; each component table selects its component by name and
+holds that component's parameters::
 
     [scenario]      name, description
-    [vessel]        Table 1
-    [target]        virtual target (9)
+    [vessel]        model = "paper" and the model's parameters (Table 1)
+    [reference]     kind = "target" and its parameters (the virtual target (9))
     [initial]       η(0), ν(0)
-    [disturbance]   (73)
-    [performance]   b1(t)
-    [controller]    name = "paper" and the gains of (22)–(59)
-    [rbf]           centres and widths
+    [disturbance]   kind = "sinusoid" (73) | "none"
+    [performance]   the prescribed bound b1(t) (15)
+    [controller]    name = "paper" | "robust" | "open-loop" and the law's gains
+    [rbf]           centres and widths of the RBF network (7)–(8) of the paper's law
     [quantizer.u]   kind = "hlq" | "log" | "none", delta, tau_min (surge force)
     [quantizer.r]   the same for the yaw moment
-    [actuator]      optional saturation before the quantizers (off in the paper preset)
+    [actuator]      kind = "saturation": limits before the quantizers (off in the paper preset)
     [simulation]    Ts, T, log_every, divergence_bound
 
-Missing keys take the paper preset's defaults; unknown keys, wrong types and values out of range are
-errors (:class:`~usvtrack.params.ConfigError`) naming the field, the value and what is allowed.
+Missing keys take the chosen component's defaults; unknown names and keys, wrong types and values
+out of range are errors (:class:`~usvtrack.core.params.ConfigError`) naming the field, the value
+and what is allowed. A component can also be named ``"package.module:Class"`` (see
+``docs/components.md``). Files of earlier versions, with a ``[target]`` table, still load.
 """
 
 from __future__ import annotations
@@ -26,20 +29,23 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
-from .actuator import ActuatorParams
-from .controllers import CONTROLLERS, PaperControllerParams
-from .disturbance import DisturbanceParams
-from .funnel import PerformanceParams
-from .params import ConfigError, Params, param
-from .quantizer import QUANTIZERS, HysteresisLogQuantizer
-from .rbf import RBFParams
-from .reference import TargetParams
-from .vessel import VesselParams
+from .control import CONTROLLERS, QUANTIZERS
+from .control.funnel import PerformanceParams
+from .control.paper import PaperControllerParams
+from .control.quantizer import HysteresisLogQuantizer
+from .control.rbf import RBFParams
+from .core.component import Component, Registry, component_of
+from .core.params import ConfigError, Params, param
+from .models import ACTUATORS, DISTURBANCES, REFERENCES, VESSELS
+from .models.actuator import ActuatorParams
+from .models.disturbance import SinusoidParams
+from .models.reference import TargetParams
+from .models.vessel import VesselParams
 
 __all__ = ["InitialState", "SimulationParams", "Scenario", "load_config", "loads", "dumps",
-           "paper_scenario", "PRESETS", "preset"]
+           "paper_scenario", "PRESETS", "preset", "SLOTS"]
 
 
 @dataclass(frozen=True)
@@ -80,47 +86,102 @@ class SimulationParams(Params):
         return int(round(self.T / self.Ts))
 
 
-_SECTIONS = ("scenario", "vessel", "target", "initial", "disturbance", "performance",
-             "controller", "rbf", "quantizer", "actuator", "simulation")
+class Slot(NamedTuple):
+    """A place in a scenario that takes a component of one kind."""
+
+    attr: str  # Scenario attribute
+    table: str  # TOML table
+    registry: Registry
+    default: str  # name of the default component
+    note: str  # what the table is, for the template
+
+
+#: the component slots of a scenario, in file order
+SLOTS: tuple[Slot, ...] = (
+    Slot("vessel", "vessel", VESSELS, "paper", "Vessel model; the controller knows only its "
+         "nominal inertia m11, m22, m33."),
+    Slot("reference", "reference", REFERENCES, "target", "What the vessel tracks."),
+    Slot("disturbance", "disturbance", DISTURBANCES, "sinusoid", "Environmental forces."),
+    Slot("controller", "controller", CONTROLLERS, "paper", "The tracking law."),
+    Slot("quantizer_u", "quantizer.u", QUANTIZERS, "hlq", "Quantizer of the surge force tau_u "
+         "(HLQ (4)-(6); 'none' takes no other key)."),
+    Slot("quantizer_r", "quantizer.r", QUANTIZERS, "hlq", "Quantizer of the yaw moment tau_r."),
+    Slot("actuator", "actuator", ACTUATORS, "saturation", "What happens to the commands before "
+         "the quantizers (limits: inf is off)."),
+)
+_SLOT = {s.attr: s for s in SLOTS}
+_BY_TABLE = {s.table: s for s in SLOTS}
+#: tables that hold one fixed parameter class
+_PLAIN = {"initial": "initial", "performance": "performance", "rbf": "rbf",
+          "simulation": "simulation"}
+_SECTIONS = ("scenario", "vessel", "reference", "target", "initial", "disturbance",
+             "performance", "controller", "rbf", "quantizer", "actuator", "simulation")
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """One complete run configuration (all parts validated; see the module docstring)."""
+    """One complete run configuration (all parts validated; see the module docstring).
+
+    Each component slot holds the parameter object of the chosen component, whose class names
+    the component (:meth:`component`).
+    """
 
     name: str = "custom"
     description: str = ""
-    vessel: VesselParams = field(default_factory=VesselParams)
-    target: TargetParams = field(default_factory=TargetParams)
+    vessel: Params = field(default_factory=VesselParams)
+    reference: Params = field(default_factory=TargetParams)
     initial: InitialState = field(default_factory=InitialState)
-    disturbance: DisturbanceParams = field(default_factory=DisturbanceParams)
+    disturbance: Params = field(default_factory=SinusoidParams)
     performance: PerformanceParams = field(default_factory=PerformanceParams)
-    controller_name: str = "paper"
-    controller: PaperControllerParams = field(default_factory=PaperControllerParams)
+    controller: Params = field(default_factory=PaperControllerParams)
     rbf: RBFParams = field(default_factory=RBFParams)
     quantizer_u: Params = field(default_factory=HysteresisLogQuantizer)
     quantizer_r: Params = field(default_factory=HysteresisLogQuantizer)
-    actuator: ActuatorParams = field(default_factory=ActuatorParams)
+    actuator: Params = field(default_factory=ActuatorParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
 
     def __post_init__(self) -> None:
-        if self.controller_name not in CONTROLLERS:
-            raise ConfigError("controller.name", self.controller_name,
-                              f"unknown controller; known: {', '.join(CONTROLLERS)}")
-        want = CONTROLLERS[self.controller_name].params_class
-        if type(self.controller) is not want:
-            raise ConfigError("controller", type(self.controller).__name__,
-                              f"controller {self.controller_name!r} takes {want.__name__}")
-        if not self.R_e0 < self.b1_0:
+        for slot in SLOTS:
+            p = getattr(self, slot.attr)
+            comp = vars(type(p)).get("component") if isinstance(p, Params) else None
+            if comp is None or not issubclass(comp, slot.registry.base):
+                raise ConfigError(slot.table, type(p).__name__,
+                                  f"must be the parameters of a {slot.registry.kind} component "
+                                  f"({', '.join(slot.registry.names())})")
+        if self.component("controller").bounded and not self.R_e0 < self.b1_0:
             raise ConfigError(
                 "performance.b0", self.b1_0,
                 f"must be > R_e(0) = {self.R_e0:.6g} (initial distance to the target): "
                 "(15) needs b1(0) > R_e(0)")
 
+    def component(self, attr: str) -> type[Component]:
+        """The component in slot ``attr`` (``"vessel"``, ``"controller"``, ``"quantizer_u"`` …)."""
+        return component_of(getattr(self, attr))
+
+    def component_name(self, attr: str) -> str:
+        """The name that selects the component of slot ``attr`` in TOML."""
+        return _SLOT[attr].registry.name_of(self.component(attr))
+
+    @property
+    def controller_name(self) -> str:
+        """Name of the controller (``paper``, ``robust``, ``open-loop`` …)."""
+        return self.component_name("controller")
+
+    @property
+    def target(self) -> Params:
+        """The reference's parameters (the name of earlier versions)."""
+        return self.reference
+
+    @property
+    def eta_d0(self) -> tuple[float, float, float]:
+        """The reference's initial pose η_d(0)."""
+        return self.component("reference").initial(self.reference)
+
     @property
     def R_e0(self) -> float:
-        """Initial distance to the target ``R_e(0)``."""
-        return math.hypot(self.target.x_d0 - self.initial.x, self.target.y_d0 - self.initial.y)
+        """Initial distance to the reference ``R_e(0)``."""
+        x_d0, y_d0, _ = self.eta_d0
+        return math.hypot(x_d0 - self.initial.x, y_d0 - self.initial.y)
 
     @property
     def b1_0(self) -> float:
@@ -133,22 +194,17 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """Nested plain dict in the TOML layout."""
-        return {
-            "scenario": {"name": self.name, "description": self.description},
-            "vessel": self.vessel.to_dict(),
-            "target": self.target.to_dict(),
-            "initial": self.initial.to_dict(),
-            "disturbance": self.disturbance.to_dict(),
-            "performance": self.performance.to_dict(),
-            "controller": {"name": self.controller_name, **self.controller.to_dict()},
-            "rbf": self.rbf.to_dict(),
-            "quantizer": {
-                "u": {"kind": self.quantizer_u.kind, **self.quantizer_u.to_dict()},
-                "r": {"kind": self.quantizer_r.kind, **self.quantizer_r.to_dict()},
-            },
-            "actuator": self.actuator.to_dict(),
-            "simulation": self.simulation.to_dict(),
-        }
+        out: dict[str, Any] = {"scenario": {"name": self.name, "description": self.description}}
+        for slot in SLOTS:
+            table = {slot.registry.key: self.component_name(slot.attr),
+                     **getattr(self, slot.attr).to_dict()}
+            if slot.table.startswith("quantizer."):
+                out.setdefault("quantizer", {})[slot.table.split(".")[1]] = table
+            else:
+                out[slot.table] = table
+        for attr in _PLAIN:
+            out[attr] = getattr(self, attr).to_dict()
+        return {k: out[k] for k in _SECTIONS if k in out}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Scenario:
@@ -169,35 +225,76 @@ class Scenario:
         for k, v in (("name", name), ("description", desc)):
             if not isinstance(v, str):
                 raise ConfigError(f"scenario.{k}", v, "must be a string")
-        ctrl = dict(_table(data, "controller"))
-        cname = ctrl.pop("name", "paper")
-        if cname not in CONTROLLERS:
-            raise ConfigError("controller.name", cname,
-                              f"unknown controller; known: {', '.join(CONTROLLERS)}")
-        cparams = CONTROLLERS[cname].params_class.from_dict(ctrl, "controller")
+        data = _legacy_target(data)
         quant = _table(data, "quantizer")
         for key in quant:
             if key not in ("u", "r"):
                 raise ConfigError(f"quantizer.{key}", quant[key],
                                   "unknown key; allowed: u (surge force), r (yaw moment)")
-        qs = {ch: _quantizer(_table(quant, ch, f"quantizer.{ch}"), f"quantizer.{ch}")
-              for ch in ("u", "r")}
-        return cls(
-            name=name,
-            description=desc,
-            vessel=VesselParams.from_dict(_table(data, "vessel")),
-            target=TargetParams.from_dict(_table(data, "target")),
-            initial=InitialState.from_dict(_table(data, "initial")),
-            disturbance=DisturbanceParams.from_dict(_table(data, "disturbance")),
-            performance=PerformanceParams.from_dict(_table(data, "performance")),
-            controller_name=cname,
-            controller=cparams,
-            rbf=RBFParams.from_dict(_table(data, "rbf")),
-            quantizer_u=qs["u"],
-            quantizer_r=qs["r"],
-            actuator=ActuatorParams.from_dict(_table(data, "actuator")),
-            simulation=SimulationParams.from_dict(_table(data, "simulation")),
-        )
+        parts: dict[str, Any] = {}
+        for slot in SLOTS:
+            if slot.table.startswith("quantizer."):
+                table = _table(quant, slot.table.split(".")[1], slot.table)
+            else:
+                table = _table(data, slot.table)
+            parts[slot.attr] = _component_params(slot, table)
+        for attr, section in _PLAIN.items():
+            parts[attr] = _PLAIN_CLASSES[attr].from_dict(_table(data, section))
+        return cls(name=name, description=desc, **parts)
+
+    def set(self, path: str, value: Any) -> Scenario:
+        """A copy with the field at dotted ``path`` set (``disturbance.k_d``,
+        ``quantizer.u.delta``, ``vessel.model`` …), validated; selecting another component keeps
+        the parameters the two share."""
+        table, _, key = path.rpartition(".")
+        table = "reference" if table == "target" else table
+        if table in _BY_TABLE:
+            slot = _BY_TABLE[table]
+            old = getattr(self, slot.attr)
+            if key == slot.registry.key:
+                comp = slot.registry.get(value, path)
+                keep = {k: v for k, v in old.to_dict().items()
+                        if k in comp.params_class.field_names()}
+                return self.replace(**{slot.attr: comp.params_class.from_dict(keep, table)})
+            sub, names = old, type(old).field_names()
+            what = f"{slot.registry.kind} {self.component_name(slot.attr)!r}"
+        elif table in _PLAIN:
+            sub = getattr(self, table)
+            names, what = type(sub).field_names(), table
+            slot = None
+        else:
+            raise ConfigError(path, value, "must be a dotted config path such as "
+                              "disturbance.k_d, initial.x or quantizer.u.delta")
+        if key not in names:
+            raise ConfigError(path, value, f"unknown field of {what}; fields: {', '.join(names)}")
+        attr = slot.attr if slot else table
+        return self.replace(**{attr: sub.replace(**{key: value})})
+
+
+_PLAIN_CLASSES: dict[str, type[Params]] = {"initial": InitialState,
+                                           "performance": PerformanceParams,
+                                           "rbf": RBFParams, "simulation": SimulationParams}
+
+
+def _legacy_target(data: dict[str, Any]) -> dict[str, Any]:
+    """Files of earlier versions: ``[target]`` is ``[reference] kind = "target"``."""
+    if "target" not in data:
+        return data
+    if "reference" in data:
+        raise ConfigError("target", data["target"],
+                          "give either [reference] or the older [target], not both")
+    data = dict(data)
+    target = _table(data, "target")
+    data["reference"] = {"kind": "target", **target}
+    del data["target"]
+    return data
+
+
+def _component_params(slot: Slot, table: dict[str, Any]) -> Params:
+    table = dict(table)
+    name = table.pop(slot.registry.key, slot.default)
+    comp = slot.registry.get(name, f"{slot.table}.{slot.registry.key}")
+    return comp.params_class.from_dict(table, slot.table)
 
 
 def _table(data: dict[str, Any], key: str, path: str | None = None) -> dict[str, Any]:
@@ -205,15 +302,6 @@ def _table(data: dict[str, Any], key: str, path: str | None = None) -> dict[str,
     if not isinstance(value, dict):
         raise ConfigError(path or key, value, "must be a table")
     return value
-
-
-def _quantizer(data: dict[str, Any], path: str) -> Params:
-    data = dict(data)
-    kind = data.pop("kind", "hlq")
-    if kind not in QUANTIZERS:
-        raise ConfigError(f"{path}.kind", kind,
-                          f"unknown quantizer; known: {', '.join(QUANTIZERS)}")
-    return QUANTIZERS[kind].from_dict(data, path)
 
 
 def loads(text: str) -> Scenario:
@@ -277,20 +365,19 @@ def paper_scenario(which: str, quantizer: str = "hlq", controller: str = "paper"
         raise ConfigError("scenario", which, "must be one of I, II, III, IV (or paper-I …)")
     if quantizer not in QUANTIZERS:
         raise ConfigError("quantizer", quantizer, f"must be one of {', '.join(QUANTIZERS)}")
-    if controller not in CONTROLLERS:
-        raise ConfigError("controller", controller, f"must be one of {', '.join(CONTROLLERS)}")
+    if controller not in ("paper", "robust"):
+        raise ConfigError("controller", controller, "must be one of paper, robust")
     x0, y0, k_d = _PAPER[key]
     suffix = "" if quantizer == "hlq" else f"-{quantizer}"
-    qcls = QUANTIZERS[quantizer]
+    qcls = QUANTIZERS.get(quantizer).params_class
     return Scenario(
         name=f"{controller}-{key}{suffix}",
         description=(f"Jiang et al. (2021) Scenario {key}: eta(0) = [{x0:g}, {y0:g}, 0.45], "
                      f"nu(0) = 0, k_d = {k_d:g}; quantizer: {quantizer}; controller: "
                      f"{controller}"),
         initial=InitialState(x=x0, y=y0, psi=0.45),
-        disturbance=DisturbanceParams(k_d=k_d),
-        controller_name=controller,
-        controller=CONTROLLERS[controller].params_class(),
+        disturbance=SinusoidParams(k_d=k_d),
+        controller=CONTROLLERS.get(controller).params_class(),
         quantizer_u=qcls(),
         quantizer_r=qcls(),
     )
@@ -361,6 +448,10 @@ def _plain(v: Any) -> Any:
     return [_plain(x) for x in v] if isinstance(v, tuple) else v
 
 
+def _names(slot: Slot) -> str:
+    return ", ".join(slot.registry.names()) + " (or package.module:Class)"
+
+
 def dumps(s: Scenario) -> str:
     """A complete, commented TOML document for ``s`` (``loads(dumps(s)) == s``)."""
     lines = [
@@ -372,29 +463,23 @@ def dumps(s: Scenario) -> str:
         f"name = {_fmt(s.name)}",
         f"description = {_fmt(s.description)}",
     ]
-    _emit(lines, "vessel", s.vessel, note="Vessel (1)-(3), Table 1. The controller knows only "
-          "m11, m22, m33.")
-    _emit(lines, "target", s.target, note="Virtual target (9), constant velocities.")
-    _emit(lines, "initial", s.initial, note="Initial state; R_e(0) must be < performance.b0.")
-    _emit(lines, "disturbance", s.disturbance,
-          note="tau_w = k_d [sin(omega t), cos(omega t), sin(omega t)]  (73)")
-    _emit(lines, "performance", s.performance,
-          note="b1(t) = (b0 - b_inf) exp(-l t) + b_inf  (15); R_e must stay < b1(t).")
-    _emit(lines, "controller", s.controller,
-          extra={"name": _fmt(s.controller_name) + "  # one of: " + ", ".join(CONTROLLERS)},
-          note="Backstepping/DSC law (22)-(59) with adaptive laws (34)-(36), (57)-(59).")
-    _emit(lines, "rbf", s.rbf, note="RBF network (7)-(8); only the scalar bounds beta_hat "
-          "are learned (MLP).")
-    kinds = ", ".join(QUANTIZERS)
-    _emit(lines, "quantizer.u", s.quantizer_u,
-          extra={"kind": _fmt(s.quantizer_u.kind) + f"  # one of: {kinds}"},
-          note="Quantizer of the surge force tau_u (HLQ (4)-(6); 'none' takes no other key).")
-    _emit(lines, "quantizer.r", s.quantizer_r,
-          extra={"kind": _fmt(s.quantizer_r.kind) + f"  # one of: {kinds}"},
-          note="Quantizer of the yaw moment tau_r.")
-    _emit(lines, "actuator", s.actuator,
-          note="Optional saturation of tau_u, tau_r before the quantizers (inf: off).")
-    _emit(lines, "simulation", s.simulation,
-          note="Sampled data: controller, quantizers, filters, estimates at Ts; zero-order "
-          "hold; RK4 plant.")
+    plain_notes = {
+        "initial": "Initial state; R_e(0) must be < performance.b0.",
+        "performance": "b1(t) = (b0 - b_inf) exp(-l t) + b_inf  (15); R_e must stay < b1(t).",
+        "rbf": "RBF network (7)-(8) of the paper's law; only the scalar bounds beta_hat are "
+               "learned (MLP).",
+        "simulation": "Sampled data: controller, quantizers, filters, estimates at Ts; "
+                      "zero-order hold; RK4 plant.",
+    }
+    order = ("vessel", "reference", "initial", "disturbance", "performance", "controller",
+             "rbf", "quantizer_u", "quantizer_r", "actuator", "simulation")
+    for attr in order:
+        if attr in _SLOT:
+            slot = _SLOT[attr]
+            comp = s.component(attr)
+            note = f"{slot.note}\n{comp.name}: {comp.description} [{comp.source}]"
+            _emit(lines, slot.table, getattr(s, attr), note=note, extra={
+                slot.registry.key: _fmt(s.component_name(attr)) + f"  # one of: {_names(slot)}"})
+        else:
+            _emit(lines, attr, getattr(s, attr), note=plain_notes[attr])
     return "\n".join(lines) + "\n"

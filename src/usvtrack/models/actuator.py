@@ -1,4 +1,4 @@
-"""Actuator limits: optional saturation of the commands before the quantizer.
+"""Actuator limits: optional saturation of the commands before the quantizers.
 
 ``|τ_u| ≤ τ_u,max`` and ``|τ_r| ≤ τ_r,max``; both are ``inf`` (off) in the paper preset. The
 simulation reports the time each channel spent saturated.
@@ -11,10 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import kernel
-from .params import Params, param
+from ..core.component import Actuator
+from ..core.jit import kernel
+from ..core.params import Params, param
+from .disturbance import no_state
 
-__all__ = ["ActuatorParams", "saturate"]
+__all__ = ["ActuatorParams", "Saturation", "saturate"]
 
 TAU_U_MAX, TAU_R_MAX = range(2)
 
@@ -42,3 +44,21 @@ def saturate(tau, limit):
     if tau < -limit:
         return -limit, True
     return tau, False
+
+
+@kernel
+def saturation_step(tau_u, tau_r, state, p):
+    """Both channels clipped to their limits."""
+    tu, su = saturate(tau_u, p[TAU_U_MAX])
+    tr, sr = saturate(tau_r, p[TAU_R_MAX])
+    return tu, tr, su, sr, state
+
+
+class Saturation(Actuator):
+    """Magnitude limits on the surge force and the yaw moment."""
+
+    name = "saturation"
+    description = "magnitude limits |tau_u| <= tau_u_max, |tau_r| <= tau_r_max (inf: off)"
+    source = "-"
+    params_class = ActuatorParams
+    kernels = {"init": no_state, "step": saturation_step}

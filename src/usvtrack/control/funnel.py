@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import kernel
-from .params import ConfigError, Params, param
+from ..core.jit import kernel
+from ..core.params import ConfigError, Params, param
 
-__all__ = ["PerformanceParams", "b1", "b1_dot", "transform", "performance_bound"]
+__all__ = ["PerformanceParams", "b1", "transform", "performance_bound"]
 
 B0, B_INF, L = range(3)
 N_PARAMS = 3
@@ -62,9 +62,3 @@ def b1(t: np.ndarray | float, params: PerformanceParams) -> np.ndarray:
     """Vectorised performance function ``b1(t)``."""
     t = np.asarray(t, dtype=float)
     return (params.b0 - params.b_inf) * np.exp(-params.l * t) + params.b_inf
-
-
-def b1_dot(t: np.ndarray | float, params: PerformanceParams) -> np.ndarray:
-    """Vectorised ``ḃ1(t)``."""
-    t = np.asarray(t, dtype=float)
-    return -params.l * (params.b0 - params.b_inf) * np.exp(-params.l * t)

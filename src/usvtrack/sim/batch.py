@@ -1,6 +1,6 @@
 """Many runs at once: :func:`simulate_batch` and the streaming :func:`iter_batch`.
 
-Every case runs through the very kernel a single run uses (:func:`usvtrack.simulate.run_kernel`)
+Every case runs through the very kernel a single run uses (:func:`usvtrack.sim.simulate.run_kernel`)
 with the same arguments, so a case alone and the same case inside a batch give the same summary
 to the bit, whatever the number of workers or the chunking. Only the summaries come back unless
 time series are asked for; a case's record is one row, so memory does not grow with the number of
@@ -20,13 +20,10 @@ from concurrent.futures import ProcessPoolExecutor
 from itertools import islice
 from typing import Any
 
-import numpy as np
-
-from . import controllers as C
-from .config import Scenario
-from .params import ConfigError
+from ..config import Scenario
+from ..core.params import ConfigError
 from .result import summary_from_kernel
-from .simulate import N_COLUMNS, N_INFO, kernel_args, run_kernel, simulate
+from .simulate import kernel_args, run_kernel, simulate
 
 __all__ = ["simulate_batch", "iter_batch", "run_summary", "process_pool"]
 
@@ -42,11 +39,8 @@ def run_summary(config: Scenario) -> dict[str, Any]:
     """Summary of one case without keeping its time series (one recorded row)."""
     args = kernel_args(config)
     args = args._replace(log_every=args.N + 1)  # record sample 0 only
-    rec = np.empty((1, N_COLUMNS))
-    last_sig = np.full(C.N_SIGNALS, np.nan)
-    info = np.zeros(N_INFO)
-    run_kernel(*args, rec, last_sig, info)
-    return summary_from_kernel(config, info, last_sig)
+    _rec, info, last_sig, layout = run_kernel(config, args, rows=1)
+    return summary_from_kernel(config, info, last_sig, layout)
 
 
 def _run_chunk(configs: list[Scenario], keep: bool, log_every: int | None) -> list[Any]:

@@ -1,39 +1,37 @@
-"""Controllers as explicit state machines: ``init(...) -> state``, ``step(...) -> (command, next)``.
+"""The paper's law and its robust variant as controller components.
 
-:class:`PaperController` is the law of Jiang et al. (2021), SPEC.md §4–§5: the surge channel
+:class:`PaperLaw` is the law of Jiang et al. (2021), SPEC.md §4–§5: the surge channel
 (22)–(36) and the yaw channel (45)–(59), each with a first-order command filter (dynamic surface
 control) and three adaptive laws. Its state — both filter outputs and all six estimates — is an
-explicit array (layout :data:`STATE_NAMES`) that the simulation logs; nothing is hidden in
-attributes. Filters and estimates advance by forward Euler over one control sample (SPEC.md §9).
+explicit tuple (layout :data:`STATE_NAMES`) that the simulation logs; nothing is hidden.
+Filters and estimates advance by forward Euler over one control sample (SPEC.md §9).
 
-:class:`RobustController` is the same law with the switches of
-:class:`RobustControllerParams` turned on (``docs/robust.md``); with all of them off it is the
-paper's law to the bit.
+:class:`RobustLaw` is the same law with the switches of :class:`RobustControllerParams` turned
+on (``docs/robust.md``); with all of them off it is the paper's law to the bit.
 
 The per-sample equations are written once, as compiled functions (:func:`paper_init`,
-:func:`paper_step`); the Python methods of the controllers call the same functions.
+:func:`paper_step`); the simulation loop and the Python state machine
+(:class:`usvtrack.sim.machine.ControllerMachine`) call the same functions.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any
 
 import numpy as np
 
-from . import funnel, vessel
-from ._jit import kernel
-from .params import ConfigError, Params, param
+from ..core.component import Controller
+from ..core.jit import kernel
+from ..core.params import ConfigError, Params, param
+from ..core.status import D_COMPONENT, D_NONE, D_RN, OK, PP_VIOLATED, SINGULAR
+from ..models.reference import los_errors, wrap_angle
+from . import funnel
 from .rbf import rbf_norm
-from .reference import target_rhs, tracking_errors, wrap_angle
 
-__all__ = ["PaperController", "PaperControllerParams", "CONTROLLERS", "STATE_NAMES",
-           "SIGNAL_NAMES"]
-
-# ---- status codes shared with the simulation kernel -------------------------------------------
-OK, PP_VIOLATED, SINGULAR, DIVERGED = 0, 1, 2, 3
-STATUS_NAMES = ("ok", "pp_violated", "singular", "diverged")
+__all__ = ["PaperLaw", "RobustLaw", "PaperControllerParams", "RobustControllerParams",
+           "STATE_NAMES", "SIGNAL_NAMES", "paper_init", "paper_step"]
 
 # ---- controller parameter layout ----------------------------------------------------------------
 _GAINS = ("k1", "k2", "k3", "k4", "c1", "c2", "c3", "c4", "c5", "c6", "c7", "c8", "c9", "c10",
@@ -47,25 +45,17 @@ _ROBUST = ("standoff", "cos_eps", "projection", "lambda_lo", "lambda_hi", "estim
 (RHO, COS_EPS, PROJ, LAM_LO, LAM_HI, EST_MAX, CRAB) = range(TRANSFORM + 1,
                                                                TRANSFORM + 1 + len(_ROBUST))
 _ROBUST_OFF = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-N_PARAMS = TRANSFORM + 1 + len(_ROBUST)
 
 # ---- controller state layout --------------------------------------------------------------------
 STATE_NAMES = ("u_c", "r_c", "beta1_hat", "D1_hat", "lambda1_hat", "beta2_hat", "D2_hat",
                "lambda2_hat")
-U_C, R_C, BETA1, D1, LAMBDA1, BETA2, D2, LAMBDA2 = range(len(STATE_NAMES))
-N_STATE = len(STATE_NAMES)
 
-# ---- signals a step reports (besides its state) -------------------------------------------------
-SIGNAL_NAMES = ("R_e", "R_n", "b1", "R_t", "psi_r", "psi_e", "psi_r_dot", "alpha_u", "alpha_r",
-                "u_e", "r_e", "h", "eta_t", "eta_r", "tau_u_star", "tau_r_star", "tau_u",
-                "tau_r")
-(S_RE, S_RN, S_B1, S_RT, S_PSIR, S_PSIE, S_PSIRDOT, S_ALPHAU, S_ALPHAR, S_UE, S_RE_, S_H, S_ETAT,
- S_ETAR, S_TAUUS, S_TAURS, S_TAUU, S_TAUR) = range(len(SIGNAL_NAMES))
-N_SIGNALS = len(SIGNAL_NAMES)
-NAN_SIGNALS = (math.nan,) * N_SIGNALS
+# ---- signals a step reports (besides the loop's R_e, R_n, b1, tau_u, tau_r) --------------------
+SIGNAL_NAMES = ("R_t", "psi_r", "psi_e", "psi_r_dot", "alpha_u", "alpha_r", "u_e", "r_e", "h",
+                "eta_t", "eta_r", "tau_u_star", "tau_r_star")
 
-# ---- failure details (which quantity, which equation) ------------------------------------------
-D_NONE, D_RN, D_COS, D_TAU, D_STATE, D_BOUND, D_EST = range(7)
+# ---- the law's own failure detail ---------------------------------------------------------------
+D_COS = D_COMPONENT  # cos(psi_e) vanished in (22)
 
 _POS = dict(lo=0.0, lo_open=True)
 _NONNEG = dict(lo=0.0)
@@ -108,13 +98,15 @@ class PaperControllerParams(Params):
                            doc="'tangent': (16)-(19); 'none': the same law on R_e itself "
                            "(V1 = R_e^2/2, no prescribed bound), for comparison")
 
+    def robust_switches(self) -> tuple[float, ...]:
+        """The robust switches in kernel order (all off: the paper's law)."""
+        return _ROBUST_OFF
+
     def to_array(self) -> np.ndarray:
         """Kernel layout (``K1 … COS_MIN, TRANSFORM``, then the robust switches)."""
-        robust = [float(getattr(self, n, off)) for n, off in zip(_ROBUST, _ROBUST_OFF,
-                                                                  strict=True)]
         return np.array([getattr(self, n) for n in _GAINS]
-                        + [1.0 if self.transform == "tangent" else 0.0] + robust,
-                        dtype=np.float64)
+                        + [1.0 if self.transform == "tangent" else 0.0]
+                        + list(self.robust_switches()), dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -143,6 +135,10 @@ class RobustControllerParams(PaperControllerParams):
                                 doc="> 0: also (34), (35), (57), (58) by projection onto "
                                 "[0, estimate_max] (0: the paper's leakage)")
 
+    def robust_switches(self) -> tuple[float, ...]:
+        """The robust switches in kernel order (a renamed field fails here, loudly)."""
+        return tuple(float(getattr(self, n)) for n in _ROBUST)
+
     def validate(self) -> None:
         if self.projection and not self.lambda_lo <= self.lambda_hi:
             raise ConfigError("controller.lambda_hi", self.lambda_hi,
@@ -159,19 +155,18 @@ class RobustControllerParams(PaperControllerParams):
 # compiled per-sample equations
 # ------------------------------------------------------------------------------------------------
 @kernel
-def _virtual_controls(t, xs, pc, pv, pt, pf):
-    """Errors, transform and virtual laws (22), (45) at time ``t``.
+def _virtual_controls(eta_nu, ref, track, pc):
+    """Errors, transform and virtual laws (22), (45).
 
-    ``xs = [x, y, psi, u, v, r, x_d, y_d, psi_d]``. Returns ``(status, detail, R_e, R_n, b1,
-    R_t, Γ_R, ψ_r, ψ_e, ψ̇_r, cos ψ_e, sin ψ_e, α_u, α_r, ψ_y)`` where ``ψ_y`` is the yaw
-    channel's error: ``ψ_e`` for the paper's law, the course error with the robust ``crab``.
+    Returns ``(status, detail, R_e, R_n, b1, R_t, Γ_R, ψ_r, ψ_e, ψ̇_r, cos ψ_e, sin ψ_e, α_u,
+    α_r, ψ_y)`` where ``ψ_y`` is the yaw channel's error: ``ψ_e`` for the paper's law, the
+    course error with the robust ``crab``.
     """
-    x, y, psi, u, v = xs[0], xs[1], xs[2], xs[3], xs[4]
-    x_d, y_d, psi_d = xs[6], xs[7], xs[8]
-    xd_dot, yd_dot, R_d = target_rhs(psi_d, pt)  # (9)
-    (x_e, y_e, R_e, psi_r, psi_e, psi_r_dot, cos_r, sin_r, cos_e, sin_e) = tracking_errors(
-        x, y, psi, u, v, x_d, y_d, psi_d, xd_dot, yd_dot, R_d)
-    b1, b1_dot = funnel.performance_bound(t, pf)
+    psi, u, v = eta_nu[2], eta_nu[3], eta_nu[4]
+    psi_d, xd_dot, yd_dot, R_d = ref[2], ref[3], ref[4], ref[5]  # (9)
+    x_e, y_e, R_e, b1, b1_dot = track  # (10), (15)
+    psi_r, psi_e, psi_r_dot, cos_r, sin_r, cos_e, sin_e = los_errors(
+        x_e, y_e, R_e, psi, u, v, psi_d, xd_dot, yd_dot, R_d)  # (11)-(14), (42)
     if pc[TRANSFORM] != 0.0:
         ok, R_n, R_t, Gamma_R = funnel.transform(R_e, b1)  # (16)-(19)
     else:  # no transform: V1 = R_e²/2, i.e. R_t -> R_e, Γ_R -> 1, and no R_n ḃ1 term
@@ -204,35 +199,34 @@ def _virtual_controls(t, xs, pc, pv, pt, pf):
 
 
 @kernel
-def paper_init(t, xs, pc, pv, pt, pf):
+def paper_init(t, eta_nu, ref, track, pm, pk):
     """Initial controller state: ``u_c(0) = α_u(0)`` (24), ``r_c(0) = α_r(0)`` (47) and the
     initial estimates. Returns ``(status, detail, state)`` (layout :data:`STATE_NAMES`)."""
-    res = _virtual_controls(t, xs, pc, pv, pt, pf)
+    pc = pk[0]
+    res = _virtual_controls(eta_nu, ref, track, pc)
     cs = (res[12], res[13], pc[BETA1_0], pc[D1_0], pc[LAMBDA1_0], pc[BETA2_0], pc[D2_0],
           pc[LAMBDA2_0])
     return res[0], res[1], cs
 
 
 @kernel
-def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, prbf):
-    """One control sample of the paper's law.
+def paper_step(t, Ts, eta_nu, ref, track, cs, pm, pk):
+    """One control sample of the paper's law (the Controller contract of
+    :mod:`usvtrack.core.component`).
 
-    Reads the plant+target state ``xs`` and the controller state ``cs`` at time ``t``. Returns
-    ``(status, detail, τ_u, τ_r, signals, next_state)``: ``signals`` in the layout of
+    Returns ``(status, detail, τ_u, τ_r, signals, next_state)``: ``signals`` in the layout of
     :data:`SIGNAL_NAMES`, ``next_state`` the state one sample later (forward Euler). All are
     tuples, plain values to the compiler.
     """
+    pc, prbf = pk
     (status, detail, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,
-     alpha_u, alpha_r, psi_y) = _virtual_controls(t, xs, pc, pv, pt, pf)
+     alpha_u, alpha_r, psi_y) = _virtual_controls(eta_nu, ref, track, pc)
     nan = math.nan
     if status != OK:
-        sig = (R_e, R_n, b1, R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, nan, nan, nan, nan,
-               nan, nan, nan, nan, nan)
+        sig = (R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, nan, nan, nan, nan, nan, nan, nan)
         return status, detail, nan, nan, sig, cs
-    u, v, r = xs[3], xs[4], xs[5]
-    m11 = pv[vessel.M11]
-    m22 = pv[vessel.M22]
-    m33 = pv[vessel.M33]
+    u, v, r = eta_nu[3], eta_nu[4], eta_nu[5]
+    m11, m22, m33 = pm
     u_c, r_c, beta1, D1h, lam1, beta2, D2h, lam2 = cs
     eps1 = pc[EPS1]
     eps2 = pc[EPS2]
@@ -261,8 +255,8 @@ def paper_step(t, Ts, xs, cs, pc, pv, pt, pf, prbf):
         pc[K4] + k_r) * r_e  # (55)
     tau_r = m33 * lam2 * tau_r_star  # (54)
 
-    sig = (R_e, R_n, b1, R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, u_e, r_e, h, eta_t,
-           eta_r, tau_u_star, tau_r_star, tau_u, tau_r)
+    sig = (R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, u_e, r_e, h, eta_t, eta_r,
+           tau_u_star, tau_r_star)
     # forward Euler over one sample: filters and the six adaptive laws
     if pc[PROJ] != 0.0:  # robust: projection onto bounds instead of leakage
         emax = pc[EST_MAX]
@@ -298,56 +292,55 @@ def _proj(y, lo, hi):
     return lo if y < lo else (hi if y > hi else y)
 
 
-class PaperController:
-    """The paper's law as a state machine over explicit state arrays.
-
-    Parameters
-    ----------
-    params : PaperControllerParams
-    vessel_params, target_params, performance, rbf_params
-        The known parts of the model the law uses (masses, target, bound, RBF network).
-    """
-
-    name: ClassVar[str] = "paper"
-    params_class: ClassVar[type] = PaperControllerParams
-
-    def __init__(self, params, vessel_params, target_params, performance, rbf_params) -> None:
-        self.params = params
-        self._pc = params.kernel_params()
-        self._pv = vessel_params.kernel_params()
-        self._pt = target_params.kernel_params()
-        self._pf = performance.kernel_params()
-        self._prbf = rbf_params.kernel_params()
-
-    def init(self, t: float, xs) -> np.ndarray:
-        """Controller state at time ``t`` for plant+target state ``xs`` (9 values)."""
-        _status, _detail, cs = paper_init(float(t), _tuple(xs), self._pc, self._pv, self._pt,
-                                          self._pf)
-        return np.array(cs)
-
-    def step(self, t: float, Ts: float, xs, cs):
-        """One sample: returns ``((τ_u, τ_r), next_state, signals, status)``.
-
-        ``signals`` maps :data:`SIGNAL_NAMES` to values; ``status`` is one of
-        ``"ok"``, ``"pp_violated"``, ``"singular"``.
-        """
-        status, _detail, tau_u, tau_r, sig, nxt = paper_step(
-            float(t), float(Ts), _tuple(xs), _tuple(cs), self._pc, self._pv, self._pt, self._pf,
-            self._prbf)
-        return ((tau_u, tau_r), np.array(nxt), dict(zip(SIGNAL_NAMES, sig, strict=True)),
-                STATUS_NAMES[status])
+def _near_singular(sig: dict[str, float]) -> str:
+    psi_e = sig.get("psi_e", math.nan)
+    if math.isfinite(psi_e) and abs(math.cos(psi_e)) < 0.05:
+        return (f"; cos(psi_e) = {math.cos(psi_e):.3g} (psi_e = {psi_e:.4f} rad): (22) divides "
+                "by it, a near-singular surge command")
+    return ""
 
 
-def _tuple(x) -> tuple[float, ...]:
-    return tuple(float(v) for v in x)
+class PaperLaw(Controller):
+    """The published law: prescribed performance, DSC backstepping, RBF/MLP, HLQ compensation."""
+
+    name = "paper"
+    description = ("prescribed-performance backstepping/DSC with RBF-MLP adaptation and "
+                   "quantizer compensation")
+    source = "Jiang, Mao, Su, Zheng, Symmetry 2021, 13, 2208, (22)-(59)"
+    params_class = PaperControllerParams
+    state_names = STATE_NAMES
+    signal_names = SIGNAL_NAMES
+    kernels = {"init": paper_init, "step": paper_step}
+    failures = {D_COS: ("cos(psi_e) vanished", "(22)")}
+    command_equation = "(31), (54)"
+    state_equation = "(24), (34)-(36), (47), (57)-(59)"
+
+    @classmethod
+    def kernel_params(cls, params: PaperControllerParams, scenario: Any) -> tuple:
+        return params.kernel_params(), scenario.rbf.kernel_params()
+
+    @classmethod
+    def stops_at_bound(cls, params: PaperControllerParams) -> bool:
+        return params.transform == "tangent"  # (17) is undefined at R_n = 1
+
+    @classmethod
+    def diagnose(cls, detail: int, at: str, sig: dict[str, float], config: Any) -> str | None:
+        if detail != D_COS:
+            return None
+        return (f"singular surge command {at}: cos(psi_e) = {math.cos(sig['psi_e']):.3g} "
+                f"(psi_e = {sig['psi_e']:.6g} rad) divides (22) alpha_u; "
+                f"|cos psi_e| < controller.cos_min = {config.controller.cos_min:g}")
+
+    @classmethod
+    def hint(cls, sig: dict[str, float], config: Any) -> str:
+        return _near_singular(sig)
 
 
-#: registry: config name -> controller class
-class RobustController(PaperController):
+class RobustLaw(PaperLaw):
     """The paper's structure with the robust switches of :class:`RobustControllerParams`."""
 
-    name: ClassVar[str] = "robust"
-    params_class: ClassVar[type] = RobustControllerParams
-
-
-CONTROLLERS: dict[str, type] = {"paper": PaperController, "robust": RobustController}
+    name = "robust"
+    description = ("the paper's law with course aiming, projection, regularised (22) and a "
+                   "standoff (docs/robust.md)")
+    source = "usvtrack (docs/robust.md), after Fossen 2011, Ioannou & Sun 1996"
+    params_class = RobustControllerParams

@@ -22,14 +22,17 @@ from typing import ClassVar
 
 import numpy as np
 
-from ._jit import kernel
-from .params import Params, param
+from ..core.component import Quantizer, component_of
+from ..core.jit import kernel
+from ..core.params import Params, param
 
 __all__ = [
     "HysteresisLogQuantizer",
     "LogQuantizer",
     "NoQuantizer",
-    "QUANTIZERS",
+    "HLQ",
+    "StaticLog",
+    "Unquantized",
     "quantize",
     "transmissions",
 ]
@@ -201,7 +204,11 @@ def _run(samples, p):
 
 class _QuantizerBase:
     code: ClassVar[int]
-    kind: ClassVar[str]
+
+    @property
+    def kind(self) -> str:
+        """The quantizer's name in TOML (``hlq``, ``log``, ``none``)."""
+        return component_of(self).name
 
     def to_array(self) -> np.ndarray:
         """Kernel layout ``[kind, delta, tau_min]``."""
@@ -235,7 +242,6 @@ class HysteresisLogQuantizer(_Logarithmic):
     """Hysteresis logarithmic quantizer (Zhou, Wen, Yang, IEEE TAC 2014), SPEC.md §7."""
 
     code: ClassVar[int] = KIND_HLQ
-    kind: ClassVar[str] = "hlq"
 
     def levels(self, n: int) -> np.ndarray:
         """The first ``n`` nonzero output magnitudes ``τ_1, τ_1(1+δ), τ_2, …``."""
@@ -247,7 +253,6 @@ class LogQuantizer(_Logarithmic):
     """Static logarithmic quantizer (memoryless, no hysteresis)."""
 
     code: ClassVar[int] = KIND_LOG
-    kind: ClassVar[str] = "log"
 
 
 @dataclass(frozen=True)
@@ -256,15 +261,39 @@ class NoQuantizer(_QuantizerBase, Params):
 
     section = "quantizer"
     code: ClassVar[int] = KIND_NONE
-    kind: ClassVar[str] = "none"
 
 
-#: registry: config name -> quantizer class
-QUANTIZERS: dict[str, type] = {
-    "hlq": HysteresisLogQuantizer,
-    "log": LogQuantizer,
-    "none": NoQuantizer,
-}
+_KERNELS = {"init": quantizer_init, "step": quantizer_step}
+
+
+class HLQ(Quantizer):
+    """The paper's hysteresis logarithmic quantizer (4)–(6)."""
+
+    name = "hlq"
+    description = "hysteresis logarithmic quantizer (the paper's (4)-(6))"
+    source = "Zhou, Wen, Yang, IEEE TAC 2014; Jiang et al. (2021) (4)-(6)"
+    params_class = HysteresisLogQuantizer
+    kernels = _KERNELS
+
+
+class StaticLog(Quantizer):
+    """Static logarithmic quantizer, for comparison."""
+
+    name = "log"
+    description = "static logarithmic quantizer (no hysteresis)"
+    source = "Elia & Mitter, IEEE TAC 2001"
+    params_class = LogQuantizer
+    kernels = _KERNELS
+
+
+class Unquantized(Quantizer):
+    """The identity."""
+
+    name = "none"
+    description = "no quantization: commands reach the thrusters unchanged"
+    source = "-"
+    params_class = NoQuantizer
+    kernels = _KERNELS
 
 
 def quantize(samples: np.ndarray, delta: float, tau_min: float) -> np.ndarray:

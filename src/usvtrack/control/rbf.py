@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import kernel
-from .params import ConfigError, Params, param
+from ..core.jit import kernel
+from ..core.params import ConfigError, Params, param
 
 __all__ = ["RBFParams", "rbf_norm", "feature_norm"]
 

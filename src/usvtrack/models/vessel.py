@@ -1,6 +1,6 @@
 """The 3-DOF underactuated vessel, equations (1)–(3) with Table 1 (SPEC.md §1).
 
-The model returns derivatives only; integration lives in :mod:`usvtrack.simulate`.
+The model returns derivatives only; integration lives in :mod:`usvtrack.sim.loop`.
 
 State ``[x, y, psi, u, v, r]``; input: generalized forces ``[X, Y, N]`` acting in surge, sway and
 yaw, i.e. ``X = Q(tau_u) + tau_wu``, ``Y = tau_wv``, ``N = Q(tau_r) + tau_wr`` in (2).
@@ -12,10 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import kernel
-from .params import Params, param
+from ..core.component import Vessel
+from ..core.jit import kernel
+from ..core.params import Params, param
 
-__all__ = ["VesselParams", "rhs", "kinetic_energy", "damping_power", "vessel_rhs"]
+__all__ = ["VesselParams", "PaperVessel", "rhs", "kinetic_energy", "damping_power"]
 
 # layout of the parameter array used by the compiled kernels
 M11, M22, M33, DU, DU2, DU3, DV, DV2, DV3, DR, DR2, DR3 = range(12)
@@ -49,17 +50,14 @@ class VesselParams(Params):
 
 
 @kernel
-def vessel_rhs(psi, u, v, r, X, Y, N, p):
+def paper_rhs(c, s, nu, tau, p):
     """Right-hand side of (1)–(2); returns ``(ẋ, ẏ, ψ̇, u̇, v̇, ṙ)``.
 
-    ``p`` is the kernel parameter array of :class:`VesselParams`.
+    ``c, s = cos ψ, sin ψ``; ``nu = (u, v, r)``; ``tau = (X, Y, N)``; ``p`` is the kernel
+    parameter tuple of :class:`VesselParams`.
     """
-    return vessel_rhs_cs(np.cos(psi), np.sin(psi), u, v, r, X, Y, N, p)
-
-
-@kernel
-def vessel_rhs_cs(c, s, u, v, r, X, Y, N, p):
-    """:func:`vessel_rhs` with the heading given as ``c = cos ψ``, ``s = sin ψ``."""
+    u, v, r = nu
+    X, Y, N = tau
     m11 = p[M11]
     m22 = p[M22]
     m33 = p[M33]
@@ -74,6 +72,21 @@ def vessel_rhs_cs(c, s, u, v, r, X, Y, N, p):
     v_dot = -(m11 / m22) * u * r - fv + Y / m22
     r_dot = ((m11 - m22) / m33) * u * v - fr + N / m33
     return x_dot, y_dot, psi_dot, u_dot, v_dot, r_dot
+
+
+class PaperVessel(Vessel):
+    """The paper's vessel: diagonal M and D(ν) with linear, quadratic and cubic terms."""
+
+    name = "paper"
+    description = "the paper's 3-DOF ship model, diagonal inertia and damping (Table 1)"
+    source = "Jiang et al. (2021) (1)-(3), Table 1"
+    params_class = VesselParams
+    kernels = {"rhs": paper_rhs}
+    equation = "(1)-(2)"
+
+    @classmethod
+    def mass_matrix(cls, params: VesselParams) -> np.ndarray:
+        return np.diag([params.m11, params.m22, params.m33])
 
 
 def rhs(t: float, state: np.ndarray, forces: np.ndarray, params: VesselParams) -> np.ndarray:
@@ -93,9 +106,7 @@ def rhs(t: float, state: np.ndarray, forces: np.ndarray, params: VesselParams) -
     -------
     ndarray, shape (6,)
     """
-    _, _, psi, u, v, r = (float(s) for s in state)
-    X, Y, N = (float(f) for f in forces)
-    return np.array(vessel_rhs(psi, u, v, r, X, Y, N, params.kernel_params()))
+    return PaperVessel.rhs(t, state, forces, params)
 
 
 def kinetic_energy(nu: np.ndarray, params: VesselParams) -> np.ndarray:

@@ -43,9 +43,8 @@ from typing import Any
 
 import numpy as np
 
-from .config import PRESETS, Scenario, dumps, load_config, preset
-from .params import ConfigError
-from .quantizer import QUANTIZERS
+from ..config import PRESETS, Scenario, dumps, load_config, preset
+from ..core.params import ConfigError
 
 __all__ = ["Study", "load_study", "set_field", "GRID_KINDS", "RANDOM_KINDS"]
 
@@ -60,35 +59,12 @@ def set_field(s: Scenario, path: str, value: Any, where: str | None = None) -> S
     ``where`` names the study entry in error messages.
     """
     where = where or path
-    parts = path.split(".")
     try:
-        if parts[0] == "quantizer" and len(parts) == 3 and parts[1] in ("u", "r"):
-            attr = f"quantizer_{parts[1]}"
-            q = getattr(s, attr)
-            if parts[2] == "kind":
-                if value not in QUANTIZERS:
-                    raise ConfigError(where, value, f"must be one of {', '.join(QUANTIZERS)}")
-                cls = QUANTIZERS[value]
-                keep = {k: v for k, v in q.to_dict().items() if k in cls.field_names()}
-                return s.replace(**{attr: cls(**keep)})
-            if parts[2] not in type(q).field_names():
-                raise ConfigError(where, path, f"quantizer kind {q.kind!r} has no field "
-                                  f"{parts[2]!r}; fields: {', '.join(type(q).field_names())}")
-            return s.replace(**{attr: q.replace(**{parts[2]: value})})
-        if len(parts) == 2 and parts[0] in ("vessel", "target", "initial", "disturbance",
-                                            "performance", "controller", "rbf", "actuator",
-                                            "simulation"):
-            sub = getattr(s, parts[0])
-            if parts[1] not in type(sub).field_names():
-                raise ConfigError(where, path, f"unknown field; fields of {parts[0]}: "
-                                  f"{', '.join(type(sub).field_names())}")
-            return s.replace(**{parts[0]: sub.replace(**{parts[1]: value})})
+        return s.set(path, value)
     except ConfigError as exc:
         if exc.path == where:
             raise
         raise ConfigError(where, value, f"({exc.path}) {exc.allowed}") from None
-    raise ConfigError(where, path, "must be a dotted config path such as disturbance.k_d, "
-                      "initial.x or quantizer.u.delta")
 
 
 @dataclass(frozen=True)
@@ -292,9 +268,10 @@ class Study:
                 val = v.draw(rng)
             if v.kind == "polar":
                 d, b, h = val
-                x = s.target.x_d0 + d * math.cos(b)
-                y = s.target.y_d0 + d * math.sin(b)
-                psi = math.atan2(s.target.y_d0 - y, s.target.x_d0 - x) + h
+                x_d0, y_d0, _ = s.eta_d0
+                x = x_d0 + d * math.cos(b)
+                y = y_d0 + d * math.sin(b)
+                psi = math.atan2(y_d0 - y, x_d0 - x) + h
                 s = s.replace(initial=s.initial.replace(x=x, y=y, psi=psi))
                 values.update({"polar.distance": d, "polar.bearing": b, "polar.heading": h,
                                "initial.x": x, "initial.y": y, "initial.psi": psi})

@@ -9,7 +9,24 @@ from typing import Any
 
 import numpy as np
 
-from . import controllers as C
+from ..core.status import D_BOUND, D_EST, D_RN, D_STATE, D_TAU, Detail, Status
+from .layout import (
+    I_DETAIL,
+    I_EFFORT_R,
+    I_EFFORT_U,
+    I_FINAL_RE,
+    I_MAX_RN,
+    I_NWIN,
+    I_SAMPLES,
+    I_SAT_R,
+    I_SAT_U,
+    I_STATUS,
+    I_SUMSQ,
+    I_T_END,
+    I_TRANS_R,
+    I_TRANS_U,
+    Layout,
+)
 from .metrics import summarize
 
 __all__ = ["Result"]
@@ -45,10 +62,10 @@ class Result:
         self.summary = summary
 
     @classmethod
-    def from_kernel(cls, config, rec, names, info, last_sig) -> Result:
+    def from_kernel(cls, config, rec, layout: Layout, info, last_sig) -> Result:
         """Assemble a result from the kernel's record, info vector and last signals."""
-        summary = summary_from_kernel(config, info, last_sig)
-        return cls(config, rec, names, summary["status"], summary["message"], summary)
+        summary = summary_from_kernel(config, info, last_sig, layout)
+        return cls(config, rec, layout.columns, summary["status"], summary["message"], summary)
 
     # ------------------------------------------------------------------ access
     @property
@@ -77,9 +94,9 @@ class Result:
         return (f"Result({self.config.name!r}, status={self.status!r}, rows={len(self)}, "
                 f"t_end={self.summary['t_end']:g})")
 
-    def estimates(self) -> dict[str, np.ndarray]:
-        """The six adaptive estimates by name."""
-        return {n: self[n] for n in C.STATE_NAMES[2:]}
+    def controller_state(self) -> dict[str, np.ndarray]:
+        """The controller's logged state (filters, estimates) by name."""
+        return {n: self[n] for n in self.config.component("controller").state_names}
 
     def to_pandas(self):
         """All recorded signals as a :class:`pandas.DataFrame` (one column per name)."""
@@ -98,7 +115,7 @@ class Result:
         every : int
             Keep every N-th recorded row in the CSV (the summary is not affected).
         """
-        from .config import dumps
+        from ..config import dumps
 
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
@@ -109,28 +126,13 @@ class Result:
         return out
 
 
-def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray) -> dict[str, Any]:
+def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray,
+                        layout: Layout | None = None) -> dict[str, Any]:
     """The summary of a run from the kernel's info vector and the signals at its last sample."""
-    from .simulate import (
-        I_DETAIL,
-        I_EFFORT_R,
-        I_EFFORT_U,
-        I_FINAL_RE,
-        I_MAX_RN,
-        I_NWIN,
-        I_SAMPLES,
-        I_SAT_R,
-        I_SAT_U,
-        I_STATUS,
-        I_SUMSQ,
-        I_T_END,
-        I_TRANS_R,
-        I_TRANS_U,
-    )
-
-    status = C.STATUS_NAMES[int(info[I_STATUS])]
+    layout = layout or Layout.of(config)
+    status = Status(int(info[I_STATUS])).label
     detail = int(info[I_DETAIL])
-    sig = dict(zip(C.SIGNAL_NAMES, (float(x) for x in last_sig), strict=True))
+    sig = dict(zip(layout.signals, (float(x) for x in last_sig), strict=True))
     t_end = float(info[I_T_END])
     samples = int(info[I_SAMPLES])
     message = diagnose(status, detail, t_end, sig, config, samples)
@@ -144,7 +146,7 @@ def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray) -> 
         final_R_e=final if math.isfinite(final) else None,
         effort_u=float(info[I_EFFORT_U]), effort_r=float(info[I_EFFORT_R]),
         saturated_samples_u=int(info[I_SAT_U]), saturated_samples_r=int(info[I_SAT_R]),
-        failure=_failure(status, detail, t_end, sig))
+        failure=_failure(status, detail, t_end, sig, config))
 
 
 def write_csv(path: Path, names: tuple[str, ...], data: np.ndarray) -> None:
@@ -156,24 +158,29 @@ def write_csv(path: Path, names: tuple[str, ...], data: np.ndarray) -> None:
     pacsv.write_csv(table, path, pacsv.WriteOptions(quoting_style="none"))
 
 
-_WHY = {
-    C.D_RN: "R_n = R_e/b1 reached 1",
-    C.D_COS: "cos(psi_e) vanished",
-    C.D_TAU: "the command became non-finite",
-    C.D_STATE: "the plant state became non-finite",
-    C.D_BOUND: "a velocity or command exceeded simulation.divergence_bound",
-    C.D_EST: "a filter state or adaptive estimate became non-finite",
-}
+#: the signals a failure report shows, where the components have them
+_FAILURE_VALUES = ("R_e", "R_n", "b1", "psi_e", "u_e", "r_e", "tau_u", "tau_r")
 
 
-def _failure(status: str, detail: int, t_end: float, sig: dict[str, float]) -> dict | None:
+def _reason(detail: int, config: Any) -> tuple[str, str]:
+    """``(reason, equation)`` of a failure detail, from the components that own it."""
+    ctrl = config.component("controller")
+    if detail in ctrl.failures:
+        return ctrl.failures[detail]
+    vessel_eq = config.component("vessel").equation
+    eq = {D_RN: "(16)-(17)", D_TAU: ctrl.command_equation, D_STATE: vessel_eq,
+          D_BOUND: f"{vessel_eq}, {ctrl.command_equation}", D_EST: ctrl.state_equation}[detail]
+    return Detail(detail).message, eq
+
+
+def _failure(status: str, detail: int, t_end: float, sig: dict[str, float],
+             config: Any) -> dict | None:
     if status == "ok":
         return None
-    eq = {C.D_RN: "(16)-(17)", C.D_COS: "(22)", C.D_TAU: "(31), (54)", C.D_STATE: "(1)-(2)",
-          C.D_BOUND: "(1)-(2), (31), (54)", C.D_EST: "(24), (34)-(36), (47), (57)-(59)"}[detail]
-    keep = ("R_e", "R_n", "b1", "psi_e", "u_e", "r_e", "tau_u", "tau_r")
-    return {"t": t_end, "reason": _WHY[detail], "equation": eq,
-            "values": {k: (sig[k] if math.isfinite(sig[k]) else None) for k in keep}}
+    reason, eq = _reason(detail, config)
+    return {"t": t_end, "reason": reason, "equation": eq,
+            "values": {k: (sig[k] if math.isfinite(sig[k]) else None)
+                       for k in _FAILURE_VALUES if k in sig}}
 
 
 def diagnose(status: str, detail: int, t_end: float, sig: dict[str, float], config: Any,
@@ -183,27 +190,24 @@ def diagnose(status: str, detail: int, t_end: float, sig: dict[str, float], conf
     if status == "ok":
         return (f"completed {T:g} s ({samples} control samples); R_e stayed inside b1(t)")
     at = f"at t = {t_end:.4f} s (sample {samples})"
-    if detail == C.D_RN:
+    ctrl = config.component("controller")
+    own = ctrl.diagnose(detail, at, sig, config)
+    if own is not None:
+        return own
+    if detail == D_RN:
         return (f"prescribed performance violated {at}: R_e = {sig['R_e']:.6g} m reached "
                 f"b1 = {sig['b1']:.6g} m (R_n = {sig['R_n']:.6g} >= 1), where the transform "
                 "(17) R_t = tan(pi R_n / 2) is undefined; data kept up to the previous sample")
-    if detail == C.D_COS:
-        return (f"singular surge command {at}: cos(psi_e) = {math.cos(sig['psi_e']):.3g} "
-                f"(psi_e = {sig['psi_e']:.6g} rad) divides (22) alpha_u; "
-                f"|cos psi_e| < controller.cos_min = {config.controller.cos_min:g}")
-    near = ""
-    psi_e = sig.get("psi_e", math.nan)
-    if math.isfinite(psi_e) and abs(math.cos(psi_e)) < 0.05:
-        near = (f"; cos(psi_e) = {math.cos(psi_e):.3g} (psi_e = {psi_e:.4f} rad): (22) divides "
-                "by it, a near-singular surge command")
-    if detail == C.D_TAU:
+    near = ctrl.hint(sig, config)
+    if detail == D_TAU:
         return (f"diverged {at}: the command is not finite (tau_u = {sig['tau_u']:.6g}, "
-                f"tau_r = {sig['tau_r']:.6g}) in (31)/(54){near}")
-    if detail == C.D_STATE:
+                f"tau_r = {sig['tau_r']:.6g}) in {ctrl.command_equation.replace(', ', '/')}"
+                f"{near}")
+    if detail == D_STATE:
         return (f"diverged {at}: the vessel state became non-finite in the RK4 step that "
                 "followed this sample")
-    if detail == C.D_BOUND:
+    if detail == D_BOUND:
         return (f"diverged {at}: |u|, |v|, |r| or |tau| exceeded simulation.divergence_bound "
                 f"= {config.simulation.divergence_bound:g}{near}")
     return (f"diverged {at}: a command-filter state or adaptive estimate became non-finite "
-            "((24), (47), (34)-(36), (57)-(59))")
+            f"({ctrl.state_equation})")

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .config import PRESETS, dumps
-from .params import ConfigError
+from ..config import PRESETS, dumps
+from ..core.params import ConfigError
 from .study import loads_study
 
 __all__ = ["HALVES", "study_text", "run_montecarlo"]

@@ -9,10 +9,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .batch import process_pool
-from .config import Scenario, paper_scenario
-from .metrics import failure_mechanism, required_surge_thrust
-from .simulate import simulate
+from ..config import Scenario, paper_scenario
+from ..sim.batch import process_pool
+from ..sim.metrics import failure_mechanism, required_surge_thrust
+from ..sim.simulate import simulate
 
 __all__ = ["run_paper", "RunRecord", "SCENARIOS", "VARIANTS"]
 
@@ -202,7 +202,7 @@ _LOS_MECHANISM = [
 def render_report(results: dict[str, RunRecord], figures: bool,
                   csv_every: int, diagnostics: dict[str, RunRecord] | None = None) -> str:
     """The Markdown report (tables, verdicts, the failure mechanism with measured numbers)."""
-    from . import __version__
+    from .. import __version__
 
     any_r = next(iter(results.values()))
     sim = any_r.config.simulation

@@ -15,11 +15,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .funnel import b1 as b1_of_t  # noqa: E402
-from .result import Result  # noqa: E402
+from ..control.funnel import b1 as b1_of_t  # noqa: E402
+from ..sim.result import Result  # noqa: E402
 
 __all__ = ["plot_trajectory", "plot_position_errors", "plot_velocity_errors", "plot_estimates",
-           "plot_forces", "save_figures", "save_overview", "FIGURES"]
+           "plot_forces", "save_figures", "save_overview", "figures_for", "FIGURES"]
 
 plt.rcParams.update({
     "figure.dpi": 110,
@@ -94,10 +94,17 @@ def plot_trajectory(results: Sequence[Result] | Result):
 
 
 def plot_position_errors(results: Sequence[Result] | Result):
-    """Figure 3: ``R_e`` against the prescribed bound ``±b1(t)`` (linear and log scale), ``ψ_e``."""
+    """Figure 3: ``R_e`` against the prescribed bound ``±b1(t)`` (linear and log scale), and
+    ``ψ_e`` where the controller records it."""
     results = [results] if isinstance(results, Result) else list(results)
-    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(7.2, 8.0), sharex=True,
-                                     gridspec_kw={"height_ratios": (1.2, 1.0, 1.0)})
+    with_psi = all("psi_e" in r for r in results)
+    if with_psi:
+        fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(7.2, 8.0), sharex=True,
+                                         gridspec_kw={"height_ratios": (1.2, 1.0, 1.0)})
+    else:
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.2, 5.6), sharex=True)
+        a3 = None
+    axes = [a for a in (a1, a2, a3) if a is not None]
     T = max(r.config.simulation.T for r in results)
     tt = np.linspace(0.0, T, 2001)
     b = b1_of_t(tt, results[0].config.performance)
@@ -109,16 +116,18 @@ def plot_position_errors(results: Sequence[Result] | Result):
         _line(a1, r.t, r["R_e"], color=c, label=_label(r))
         tr, yr = envelope(r.t, r["R_e"])
         a2.semilogy(tr, np.maximum(yr, 1e-9), color=c)
-        _line(a3, r.t, r["psi_e"], color=c)
-        for ax in (a1, a2, a3):
+        if a3 is not None:
+            _line(a3, r.t, r["psi_e"], color=c)
+        for ax in axes:
             _mark_end(ax, r, c)
     a1.set_ylabel("R_e [m]")
     a1.set_title("Position error against the prescribed bound")
     a1.legend(loc="upper right")
     a2.set_ylabel("R_e [m] (log)")
     a2.set_ylim(bottom=1e-6)
-    a3.set_ylabel("psi_e [rad]")
-    a3.set_xlabel("t [s]")
+    if a3 is not None:
+        a3.set_ylabel("psi_e [rad]")
+    axes[-1].set_xlabel("t [s]")
     fig.subplots_adjust(left=0.11, right=0.97, bottom=0.07, top=0.95, hspace=0.12)
     return fig
 
@@ -213,25 +222,33 @@ def plot_forces(r: Result):
     return fig
 
 
-#: file name -> figure function of one result
+#: file name -> (figure function, the signals it needs); a figure whose signals a run does not
+#: record (a controller without λ̂ has no Figure 5) is skipped, not faked
 FIGURES = {
-    "fig2_trajectory.png": plot_trajectory,
-    "fig3_position_errors.png": plot_position_errors,
-    "fig4_velocity_errors.png": plot_velocity_errors,
-    "fig5_lambda_hat.png": lambda r: plot_estimates(r, "lambda"),
-    "fig6_D_hat.png": lambda r: plot_estimates(r, "D"),
-    "fig7_beta_hat.png": lambda r: plot_estimates(r, "beta"),
-    "fig8_forces.png": plot_forces,
+    "fig2_trajectory.png": (plot_trajectory, ("x", "y", "x_d", "y_d")),
+    "fig3_position_errors.png": (plot_position_errors, ("R_e",)),
+    "fig4_velocity_errors.png": (plot_velocity_errors, ("u_e", "r_e")),
+    "fig5_lambda_hat.png": (lambda r: plot_estimates(r, "lambda"),
+                            ("lambda1_hat", "lambda2_hat")),
+    "fig6_D_hat.png": (lambda r: plot_estimates(r, "D"), ("D1_hat", "D2_hat")),
+    "fig7_beta_hat.png": (lambda r: plot_estimates(r, "beta"), ("beta1_hat", "beta2_hat")),
+    "fig8_forces.png": (plot_forces, ("tau_u", "tau_r", "Q_tau_u", "Q_tau_r")),
 }
 
 
+def figures_for(results: Sequence[Result]) -> list[str]:
+    """The figure files that every one of ``results`` has the signals for."""
+    return [name for name, (_fn, needs) in FIGURES.items()
+            if all(n in r for r in results for n in needs)]
+
+
 def save_figures(result: Result, out: str | Path) -> list[Path]:
-    """Write Figures 2–8 of one run into ``out``; returns the paths."""
+    """Write Figures 2–8 of one run into ``out`` (those its signals allow); returns the paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, fn in FIGURES.items():
-        fig = fn(result)
+    for name in figures_for([result]):
+        fig = FIGURES[name][0](result)
         fig.savefig(out / name)
         plt.close(fig)
         paths.append(out / name)
@@ -243,10 +260,10 @@ def save_overview(results: Sequence[Result], out: str | Path, prefix: str = "") 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, fn in FIGURES.items():
+    for name in figures_for(results):
         if name.startswith("fig8"):
             continue
-        fig = fn(results)
+        fig = FIGURES[name][0](results)
         path = out / f"{prefix}{name}"
         fig.savefig(path)
         plt.close(fig)
@@ -322,13 +339,12 @@ def plot_overlay(results: Sequence[Result], name: str):
     return fig
 
 
-def save_comparison(results: Sequence[Result], out: str | Path) -> list[Path]:
-    """Overlay figures ``compare_<signal>.png`` of a comparison."""
-    from .compare import COMPARE_QUANTITIES
-
+def save_comparison(results: Sequence[Result], out: str | Path,
+                    quantities: Sequence[str]) -> list[Path]:
+    """Overlay figures ``compare_<signal>.png`` of the named signals of several runs."""
     out = Path(out)
     paths = []
-    for q in COMPARE_QUANTITIES:
+    for q in quantities:
         fig = plot_overlay(results, q)
         fig.savefig(out / f"compare_{q}.png")
         plt.close(fig)

@@ -21,13 +21,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from .config import Scenario
-from .params import ConfigError
-from .quantizer import LogQuantizer, NoQuantizer
-from .result import Result
-from .simulate import simulate
+from ..config import Scenario
+from ..control.paper import PaperControllerParams, RobustControllerParams
+from ..control.quantizer import LogQuantizer, NoQuantizer
+from ..core.params import ConfigError
+from ..sim.result import Result
+from ..sim.simulate import simulate
 
-__all__ = ["VARIANTS", "variant", "compare", "COMPARE_COLUMNS"]
+__all__ = ["VARIANTS", "variant", "compare", "compared", "COMPARE_COLUMNS"]
 
 
 def _known(s: Scenario) -> Scenario:
@@ -47,11 +48,9 @@ def _static(s: Scenario) -> Scenario:
 
 
 def _robust(s: Scenario) -> Scenario:
-    from .controllers import RobustControllerParams
-
     base = {k: getattr(s.controller, k) for k in s.controller.field_names()
             if k not in ("eps1", "eps2") and k in RobustControllerParams.field_names()}
-    return s.replace(controller_name="robust", controller=RobustControllerParams(**base))
+    return s.replace(controller=RobustControllerParams(**base))
 
 
 #: registry: variant name -> (description, transformation of the base scenario)
@@ -72,10 +71,17 @@ COMPARE_COLUMNS = ("variant", "status", "t_end", "max_R_n", "rms_R_e_last_50s", 
                    "saturated_s_u", "saturated_s_r")
 
 
+#: variants that change the paper law's own parameters
+_PAPER_ONLY = ("no-ppc", "known-quantizer", "robust")
+
+
 def variant(base: Scenario, name: str) -> Scenario:
     """The scenario of one variant (see :data:`VARIANTS`)."""
     if name not in VARIANTS:
         raise ConfigError("--variants", name, f"unknown variant; known: {', '.join(VARIANTS)}")
+    if name in _PAPER_ONLY and not isinstance(base.controller, PaperControllerParams):
+        raise ConfigError("--variants", name, f"changes the paper law; the scenario's "
+                          f"controller is {base.controller_name!r}")
     s = VARIANTS[name][1](base)
     return s.replace(name=name, description=f"{base.name}: {VARIANTS[name][0]}")
 
@@ -98,10 +104,11 @@ def compare(base: Scenario, out: str | Path, names: Sequence[str] = tuple(VARIAN
         w.writeheader()
         w.writerows(rows)
     if figures:
-        from .plots import save_comparison
+        from ..outputs.plots import save_comparison
 
-        save_comparison(list(results.values()), out)
-    (out / "compare.md").write_text(_markdown(base, rows, figures), encoding="utf-8")
+        save_comparison(list(results.values()), out, compared(list(results.values())))
+    (out / "compare.md").write_text(
+        _markdown(base, rows, figures, compared(list(results.values()))), encoding="utf-8")
     return results
 
 
@@ -118,7 +125,8 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def _markdown(base: Scenario, rows: list[dict[str, Any]], figures: bool) -> str:
+def _markdown(base: Scenario, rows: list[dict[str, Any]], figures: bool,
+              quantities: Sequence[str]) -> str:
     L = [f"# Comparison on {base.name}", "", base.description, "",
          "Control effort is ∫Q(τ)² dt of the applied commands; transmissions per second count "
          "changes of the sent value (an unquantized link sends "
@@ -129,9 +137,14 @@ def _markdown(base: Scenario, rows: list[dict[str, Any]], figures: bool) -> str:
     L += ["", "Variants: " + "; ".join(f"`{r['variant']}` — {VARIANTS[r['variant']][0]}"
                                        for r in rows) + "."]
     if figures:
-        L += ["", *[f"![{q}](compare_{q}.png)" for q in COMPARE_QUANTITIES]]
+        L += ["", *[f"![{q}](compare_{q}.png)" for q in quantities]]
     return "\n".join(L) + "\n"
 
 
 COMPARE_QUANTITIES = ("R_e", "psi_e", "u_e", "r_e", "Q_tau_u", "Q_tau_r", "lambda1_hat",
                       "lambda2_hat")
+
+
+def compared(results: Sequence[Result]) -> list[str]:
+    """The overlay quantities that every compared run records."""
+    return [q for q in COMPARE_QUANTITIES if all(q in r for r in results)]

@@ -13,7 +13,8 @@ SUMMARY_KEYS = ("scenario", "status", "message", "t_end", "samples", "max_R_n",
                 "rms_R_e_last_50s", "final_R_e", "transmissions_u", "transmissions_r",
                 "transmissions_per_s_u", "transmissions_per_s_r", "unquantized_per_s",
                 "effort_u", "effort_r", "saturated_s_u", "saturated_s_r",
-                "quantizer_u", "quantizer_r", "controller", "failure")
+                "quantizer_u", "quantizer_r", "controller", "vessel", "reference",
+                "disturbance", "failure")
 
 
 def summarize(config: Any, *, status: str, message: str, t_end: float, samples: int,
@@ -50,9 +51,12 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
         "effort_r": effort_r,
         "saturated_s_u": saturated_samples_u * Ts,
         "saturated_s_r": saturated_samples_r * Ts,
-        "quantizer_u": config.quantizer_u.kind,
-        "quantizer_r": config.quantizer_r.kind,
+        "quantizer_u": config.component_name("quantizer_u"),
+        "quantizer_r": config.component_name("quantizer_r"),
         "controller": config.controller_name,
+        "vessel": config.component_name("vessel"),
+        "reference": config.component_name("reference"),
+        "disturbance": config.component_name("disturbance"),
         "failure": failure,
     }
 
@@ -76,15 +80,21 @@ def required_surge_thrust(result: Any) -> np.ndarray:
     return damping - result["tau_wu"] - p.m22 * result["v"] * result["r"]
 
 
+_MECHANISM_SIGNALS = ("psi_r", "psi_e", "psi_r_dot", "lambda1_hat", "u_e")
+
+
 def failure_mechanism(result: Any) -> dict[str, Any] | None:
     """Measured quantities that explain how a run of the paper's law failed.
 
     Looks at the recorded signals before the failure: the closest approach to the target, whether
     the vessel overtook it (the target passing from ahead to behind), the swing of the line of
     sight ψ_r and its rate ψ̇_r (11), (45), the surge estimate λ̂1 (36) and how often the quantized
-    surge force was zero. Returns ``None`` for a run that ended ``ok``.
+    surge force was zero. Returns ``None`` for a run that ended ``ok``, or whose controller does
+    not log these signals (it is a diagnosis of the paper's law).
     """
     if result.status == "ok" or len(result) < 3:
+        return None
+    if not all(n in result for n in _MECHANISM_SIGNALS):
         return None
     t = result.t
     t_end = float(result.summary["t_end"])

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from .batch import process_pool, run_summary
-from .params import ConfigError
+from ..core.params import ConfigError
+from ..sim.batch import process_pool, run_summary
 from .study import Study, load_study, loads_study
 
 __all__ = ["run_study", "open_store", "Store", "rerun_case", "export", "METRICS"]
@@ -188,7 +188,7 @@ def run_cases(text: str, root: str, indices: list[int], keep_dir: str | None = N
 
     Runs in worker processes (local pool or Dask); the study is parsed once per process.
     """
-    from .simulate import simulate
+    from ..sim.simulate import simulate
 
     _fault_injection()
     study = _study_from(text, root)
@@ -413,7 +413,7 @@ def _run_dask(address: str, text: str, root: str, chunks: list[list[int]],
 # ----------------------------------------------------------------------------------------------
 def rerun_case(out: str | Path, case_id: str, dest: str | Path, *, figures: bool = True):
     """Rerun one stored case alone and write its full outputs into ``dest``."""
-    from .simulate import simulate
+    from ..sim.simulate import simulate
 
     store = open_store(out)
     try:
@@ -424,7 +424,7 @@ def rerun_case(out: str | Path, case_id: str, dest: str | Path, *, figures: bool
     r = simulate(cfg)
     r.save(dest)
     if figures:
-        from .plots import save_figures
+        from ..outputs.plots import save_figures
 
         save_figures(r, dest)
     return r
@@ -456,7 +456,7 @@ def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int 
     field, success rate by status, and the worst cases with the command that reruns each."""
     import matplotlib.pyplot as plt
 
-    from .plots import plot_study_metric, plot_study_scatter
+    from ..outputs.plots import plot_study_metric, plot_study_scatter
 
     out = Path(out)
     store = open_store(out)

@@ -1,0 +1,22 @@
+"""Control: the laws, the quantizers between them and the thrusters, and their parts
+(prescribed performance, RBF networks).
+
+One registry per kind; a new component is one module here plus its registry line.
+"""
+
+from ..core.component import Controller, Quantizer, Registry
+from .openloop import OpenLoop
+from .paper import PaperLaw, RobustLaw
+from .quantizer import HLQ, StaticLog, Unquantized
+
+__all__ = ["CONTROLLERS", "QUANTIZERS"]
+
+CONTROLLERS = Registry(Controller, "name")
+CONTROLLERS.add(PaperLaw)
+CONTROLLERS.add(RobustLaw)
+CONTROLLERS.add(OpenLoop)
+
+QUANTIZERS = Registry(Quantizer, "kind")
+QUANTIZERS.add(HLQ)
+QUANTIZERS.add(StaticLog)
+QUANTIZERS.add(Unquantized)

@@ -1,0 +1,1 @@
+"""The bottom layer: validated parameters, the compilation policy, component contracts."""

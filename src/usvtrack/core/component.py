@@ -1,0 +1,321 @@
+"""Components and their contracts.
+
+The closed loop is assembled from six kinds of component: a **vessel** model, a **reference**
+(what produces η_d and its rates), a **disturbance**, an **actuator** (what happens to a command
+before it is sent: saturation, later rate limits and thrust dynamics), a **quantizer** per channel
+(the link to the thrusters) and a **controller**. Each component is a class that declares
+
+* ``name``, ``description`` (one line) and ``source`` (paper, textbook);
+* ``params_class``: its frozen, validated :class:`~usvtrack.core.params.Params` (one class per
+  component, so a parameter object names its component);
+* ``state_names`` and ``signal_names``: what it adds to the record, in the order its kernels
+  return them;
+* ``kernels``: its compiled functions by role (the roles of each kind are listed on the kind's
+  base class below, with their signatures).
+
+The simulator (:mod:`usvtrack.sim`) binds the kernels of the chosen components into one compiled
+loop; the record's columns, the summary, figures and the failure diagnosis follow from the
+declarations. Kernels take and return tuples of floats (plain values to the compiler).
+
+Components are found by name in a :class:`Registry` per kind: the built-in ones, those that
+installed packages declare in the entry-point group ``usvtrack.components`` (entry name = component
+name, value = ``"module:Class"``), and any ``"package.module:Class"`` named directly.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+from collections.abc import Callable, Iterator
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .params import ConfigError, Params
+
+__all__ = ["Component", "Vessel", "Reference", "Disturbance", "Actuator", "Quantizer",
+           "Controller", "Registry", "component_of", "ENTRY_POINT_GROUP", "KINDS"]
+
+ENTRY_POINT_GROUP = "usvtrack.components"
+
+
+class Component:
+    """Base of every component (see the module docstring)."""
+
+    kind: ClassVar[str] = ""
+    #: kernel roles every component of the kind provides
+    roles: ClassVar[tuple[str, ...]] = ()
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    source: ClassVar[str] = ""
+    params_class: ClassVar[type[Params]]
+    state_names: ClassVar[tuple[str, ...]] = ()
+    signal_names: ClassVar[tuple[str, ...]] = ()
+    kernels: ClassVar[dict[str, Callable]] = {}
+
+    @classmethod
+    def kernel_params(cls, params: Params, scenario: Any) -> tuple:
+        """The parameters as the kernels take them (default: ``params.kernel_params()``)."""
+        return params.kernel_params()
+
+    @classmethod
+    def check(cls) -> None:
+        """Raise ``TypeError`` if the class does not fulfil its kind's contract."""
+        where = f"{cls.__module__}.{cls.__qualname__}"
+        if not cls.name:
+            raise TypeError(f"{where}: a component needs a name")
+        if not isinstance(getattr(cls, "params_class", None), type) or not issubclass(
+                cls.params_class, Params):
+            raise TypeError(f"{where}: params_class must be a Params subclass")
+        missing = [r for r in cls.roles if r not in cls.kernels]
+        if missing:
+            raise TypeError(f"{where}: missing kernels for roles {', '.join(missing)}")
+        for role, fn in cls.kernels.items():
+            if not hasattr(fn, "py_func"):
+                raise TypeError(f"{where}: kernel {role!r} must be compiled with "
+                                "usvtrack's @kernel (numba)")
+
+
+def component_of(params: Params) -> type[Component]:
+    """The component a parameter object belongs to."""
+    comp = vars(type(params)).get("component")
+    if comp is None:
+        raise TypeError(f"{type(params).__name__} belongs to no registered component")
+    return comp
+
+
+class Vessel(Component):
+    """A 3-DOF vessel model. State ``(x, y, ψ, u, v, r)``: pose η in the earth frame, body
+    velocities ν.
+
+    Kernel ``rhs(c, s, nu, tau, p) -> state_dot`` (6-tuple): ``c, s = cos ψ, sin ψ`` (the
+    integrator supplies them), ``nu = (u, v, r)``, ``tau = (X, Y, N)`` the total generalized
+    forces (commands plus disturbance). Models return derivatives only.
+    """
+
+    kind = "vessel"
+    roles = ("rhs",)
+    state_names = ("x", "y", "psi", "u", "v", "r")
+    #: the model's equations, named in diagnoses
+    equation: ClassVar[str] = "the vessel model"
+
+    @classmethod
+    def mass_matrix(cls, params: Params) -> np.ndarray:
+        """The 3×3 inertia matrix M (rigid body plus added mass)."""
+        raise NotImplementedError
+
+    @classmethod
+    def nominal(cls, params: Params) -> tuple[float, float, float]:
+        """The diagonal ``(m11, m22, m33)`` that a model-based controller is told."""
+        M = cls.mass_matrix(params)
+        return float(M[0, 0]), float(M[1, 1]), float(M[2, 2])
+
+    @classmethod
+    def rhs(cls, t: float, state, forces, params: Params) -> np.ndarray:
+        """Vessel derivative ``f(t, state, input, params) -> state_dot`` (NumPy in and out)."""
+        x = [float(v) for v in state]
+        return np.array(cls.kernels["rhs"](np.cos(x[2]), np.sin(x[2]), (x[3], x[4], x[5]),
+                                           tuple(float(f) for f in forces),
+                                           params.kernel_params()))
+
+    @classmethod
+    def kinetic_energy(cls, nu: np.ndarray, params: Params) -> np.ndarray:
+        """``½ νᵀ M ν`` for ``nu[..., 3]``."""
+        nu = np.asarray(nu, dtype=float)
+        M = cls.mass_matrix(params)
+        return 0.5 * np.einsum("...i,ij,...j->...", nu, M, nu)
+
+
+class Reference(Component):
+    """What the vessel tracks. It carries a 3-state η_d integrated with the vessel (the virtual
+    target of (9) integrates its pose; an analytic reference may ignore it).
+
+    Kernels: ``init(p) -> eta_d0``; ``rhs(t, c, s, eta_d, p) -> eta_d_dot`` with
+    ``c, s = cos, sin`` of ``eta_d[2]``; ``output(t, eta_d, p) -> (x_d, y_d, ψ_d, ẋ_d, ẏ_d,
+    ψ̇_d)``, the reference point and its rates at a control sample.
+    """
+
+    kind = "reference"
+    roles = ("init", "rhs", "output")
+    state_names = ("x_d", "y_d", "psi_d")
+    output_names = ("x_d", "y_d", "psi_d", "xd_dot", "yd_dot", "psi_d_dot")
+
+    @classmethod
+    def initial(cls, params: Params) -> tuple[float, float, float]:
+        """η_d(0)."""
+        return tuple(float(v) for v in cls.kernels["init"](params.kernel_params()))
+
+
+class Disturbance(Component):
+    """Environmental forces ``(τ_wu, τ_wv, τ_wr)`` in the body axes, advanced once per control
+    sample (its state, if any, is discrete).
+
+    Kernels: ``init(p) -> state``; ``update(t, Ts, state, p) -> state`` (once per sample);
+    ``stages(t, h, state, p) -> (w(t), w(t + h/2), w(t + h))``, the forces at the RK4 stage times.
+    """
+
+    kind = "disturbance"
+    roles = ("init", "update", "stages")
+    signal_names = ("tau_wu", "tau_wv", "tau_wr")
+
+
+class Actuator(Component):
+    """What happens to the commands before the quantizers (saturation, …).
+
+    Kernels: ``init(p) -> state``; ``step(tau_u, tau_r, state, p) -> (tau_u', tau_r',
+    saturated_u, saturated_r, state)``.
+    """
+
+    kind = "actuator"
+    roles = ("init", "step")
+
+
+class Quantizer(Component):
+    """The link of one channel to its thruster.
+
+    Kernels: ``init(p) -> state``; ``step(tau, state, p) -> (Q(tau), state)``.
+    """
+
+    kind = "quantizer"
+    roles = ("init", "step")
+
+
+class Controller(Component):
+    """A tracking law as an explicit state machine (its filter states and estimates are its
+    logged ``state_names``; nothing is hidden).
+
+    Kernels, with ``eta_nu = (x, y, ψ, u, v, r)`` measured, ``ref`` the reference output,
+    ``track = (x_e, y_e, R_e, b1, ḃ1)`` (position error (10) and the prescribed bound (15)),
+    ``pm = (m11, m22, m33)`` the nominal model and ``pk`` the kernel parameters:
+
+    * ``init(t, eta_nu, ref, track, pm, pk) -> (status, detail, state)``
+    * ``step(t, Ts, eta_nu, ref, track, state, pm, pk) -> (status, detail, tau_u, tau_r,
+      signals, next_state)`` — ``signals`` in the order of ``signal_names``.
+
+    ``status``/``detail`` are :class:`usvtrack.sim.layout.Status` and ``Detail`` codes; a
+    controller's own failure details (codes ≥ 16) are declared in ``failures``.
+    """
+
+    kind = "controller"
+    roles = ("init", "step")
+    #: a controller's own failure details: code -> (reason, equation)
+    failures: ClassVar[dict[int, tuple[str, str]]] = {}
+    #: equations of the commands and of the state updates, named in diagnoses
+    command_equation: ClassVar[str] = "the control law"
+    state_equation: ClassVar[str] = "the controller's state update"
+    #: False: the prescribed bound is not this law's concern (R_e(0) < b0 is not required)
+    bounded: ClassVar[bool] = True
+
+    @classmethod
+    def stops_at_bound(cls, params: Params) -> bool:
+        """Whether a run ends when R_n = R_e/b1 reaches 1."""
+        return cls.bounded
+
+    @classmethod
+    def diagnose(cls, detail: int, at: str, sig: dict[str, float], config: Any) -> str | None:
+        """The message for one of this controller's own failure details (None: generic)."""
+        return None
+
+    @classmethod
+    def hint(cls, sig: dict[str, float], config: Any) -> str:
+        """Extra words for a divergence diagnosis (e.g. a near-singular division)."""
+        return ""
+
+
+KINDS: tuple[type[Component], ...] = (Vessel, Reference, Disturbance, Actuator, Quantizer,
+                                      Controller)
+
+
+class Registry:
+    """The components of one kind by name: built-ins, entry points, ``"module:Class"``."""
+
+    def __init__(self, base: type[Component], key: str) -> None:
+        self.base = base
+        self.kind = base.kind
+        #: the TOML key that selects the component (``model``, ``kind`` or ``name``)
+        self.key = key
+        self._builtin: dict[str, type[Component]] = {}
+        self._plugins: dict[str, type[Component]] | None = None
+
+    def add(self, cls: type[Component]) -> type[Component]:
+        """Register a component class (usable as a decorator)."""
+        self._claim(cls)
+        self._builtin[cls.name] = cls
+        return cls
+
+    def _claim(self, cls: type[Component]) -> None:
+        if not (isinstance(cls, type) and issubclass(cls, self.base)):
+            raise TypeError(f"{cls!r} is not a {self.kind} component "
+                            f"(subclass usvtrack.{self.base.__name__})")
+        cls.check()
+        owner = vars(cls.params_class).get("component")
+        if owner is not None and owner is not cls:
+            raise TypeError(f"{cls.params_class.__name__} already belongs to {owner.__name__}")
+        cls.params_class.component = cls
+
+    def plugins(self) -> dict[str, type[Component]]:
+        """Components of this kind declared by installed packages (entry points)."""
+        if self._plugins is None:
+            found: dict[str, type[Component]] = {}
+            for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+                try:
+                    cls = ep.load()
+                except Exception as exc:  # a broken plugin must not break the built-ins
+                    raise ConfigError(f"entry point {ep.name}", ep.value,
+                                      f"cannot be loaded: {exc}") from None
+                if isinstance(cls, type) and issubclass(cls, self.base):
+                    self._claim(cls)
+                    found[ep.name] = cls
+            self._plugins = found
+        return self._plugins
+
+    def names(self) -> tuple[str, ...]:
+        """Every name this registry knows without importing user code."""
+        return tuple(self._builtin) + tuple(n for n in self.plugins() if n not in self._builtin)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names())
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and (name in self._builtin or name in self.plugins())
+
+    def items(self) -> list[tuple[str, type[Component]]]:
+        return [(n, self.get(n)) for n in self.names()]
+
+    def get(self, name: str, path: str | None = None) -> type[Component]:
+        """The component called ``name``; a ConfigError at ``path`` names the allowed ones."""
+        path = path or f"{self.kind}.{self.key}"
+        if not isinstance(name, str):
+            raise ConfigError(path, name, "must be a string")
+        if name in self._builtin:
+            return self._builtin[name]
+        if name in self.plugins():
+            return self.plugins()[name]
+        if ":" in name:
+            return self._load(name, path)
+        raise ConfigError(path, name, f"unknown {self.kind}; known: {', '.join(self.names())}"
+                          " (or 'package.module:Class')")
+
+    def _load(self, spec: str, path: str) -> type[Component]:
+        module, _, attr = spec.partition(":")
+        try:
+            obj: Any = importlib.import_module(module)
+            for part in attr.split("."):
+                obj = getattr(obj, part)
+        except (ImportError, AttributeError) as exc:
+            raise ConfigError(path, spec, f"cannot be imported: {exc}") from None
+        try:
+            self._claim(obj)
+        except TypeError as exc:
+            raise ConfigError(path, spec, str(exc)) from None
+        return obj
+
+    def name_of(self, cls: type[Component]) -> str:
+        """The name under which ``cls`` is selected in TOML."""
+        for n, c in self._builtin.items():
+            if c is cls:
+                return n
+        for n, c in self.plugins().items():
+            if c is cls:
+                return n
+        return f"{cls.__module__}:{cls.__qualname__}"

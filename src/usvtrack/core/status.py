@@ -1,0 +1,72 @@
+"""Run statuses and failure details: the one table of what a run's end can mean.
+
+Kernels return the plain integer codes (``OK``, ``PP_VIOLATED`` …, ``D_*``); Python code reads
+them through :class:`Status` and :class:`Detail`, whose ``message`` says what each means.
+Components may declare failure details of their own with codes from ``D_COMPONENT`` on.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+__all__ = ["Status", "Detail", "OK", "PP_VIOLATED", "SINGULAR", "DIVERGED", "D_NONE", "D_RN",
+           "D_TAU", "D_STATE", "D_BOUND", "D_EST", "D_COMPONENT"]
+
+
+class Status(IntEnum):
+    """How a run ended."""
+
+    OK = 0
+    PP_VIOLATED = 1
+    SINGULAR = 2
+    DIVERGED = 3
+
+    @property
+    def label(self) -> str:
+        """The status as written in summaries (``ok``, ``pp_violated`` …)."""
+        return self.name.lower()
+
+    @property
+    def message(self) -> str:
+        """What the status means."""
+        return _STATUS_MESSAGES[self]
+
+
+_STATUS_MESSAGES = {
+    Status.OK: "the horizon was completed with the prescribed bound kept",
+    Status.PP_VIOLATED: "the position error reached the prescribed bound b1(t)",
+    Status.SINGULAR: "a control law met a division by (nearly) zero",
+    Status.DIVERGED: "a state, estimate or command became non-finite or exceeded the "
+                     "divergence bound",
+}
+
+
+class Detail(IntEnum):
+    """Which quantity ended a failed run (loop-level details)."""
+
+    NONE = 0
+    RN = 1
+    TAU = 3
+    STATE = 4
+    BOUND = 5
+    EST = 6
+
+    @property
+    def message(self) -> str:
+        """The reason, in words."""
+        return _DETAIL_MESSAGES[self]
+
+
+_DETAIL_MESSAGES = {
+    Detail.NONE: "",
+    Detail.RN: "R_n = R_e/b1 reached 1",
+    Detail.TAU: "the command became non-finite",
+    Detail.STATE: "the plant state became non-finite",
+    Detail.BOUND: "a velocity or command exceeded simulation.divergence_bound",
+    Detail.EST: "a filter state or adaptive estimate became non-finite",
+}
+
+OK, PP_VIOLATED, SINGULAR, DIVERGED = (int(s) for s in Status)
+D_NONE, D_RN, D_TAU, D_STATE, D_BOUND, D_EST = (int(d) for d in Detail)
+#: first code of a component's own failure details
+D_COMPONENT = 16

@@ -1,0 +1,1 @@
+"""Outputs: figures and the paper's report, drawn from results."""

@@ -1,0 +1,1 @@
+"""Simulation: the one compiled loop assembled from components, its results and metrics."""

@@ -1,0 +1,63 @@
+"""The kernel's I/O layout, in one place: the info vector, and the record's columns assembled
+from the components' declared names.
+
+A record row is ``t``, the vessel's state, the reference pose, the loop's signals ``R_e, R_n,
+b1``, the controller's signals, the commands ``tau_u, tau_r``, the controller's state, the sent
+values ``Q_tau_u, Q_tau_r``, the disturbance's forces and the disturbance's state — each part
+exactly as long as its component declares (a controller without λ̂ has no λ̂ column).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from ..core.component import Controller, Disturbance, Reference, Vessel
+
+__all__ = ["Layout", "LOOP_SIGNALS", "COMMANDS", "SENT", "N_INFO", "RMS_WINDOW", "INFO_NAMES"]
+
+#: signals every loop computes, whatever the controller
+LOOP_SIGNALS = ("R_e", "R_n", "b1")
+#: the controller's commands (before actuator and quantizer)
+COMMANDS = ("tau_u", "tau_r")
+#: what the quantizers send
+SENT = ("Q_tau_u", "Q_tau_r")
+#: the reference pose as recorded
+REFERENCE_POSE = ("x_d", "y_d", "psi_d")
+
+# info vector returned by the kernel
+INFO_NAMES = ("status", "detail", "samples", "rows", "t_end", "max_R_n", "sumsq", "nwin",
+              "transmissions_u", "transmissions_r", "final_R_e", "effort_u", "effort_r",
+              "saturated_u", "saturated_r")
+(I_STATUS, I_DETAIL, I_SAMPLES, I_ROWS, I_T_END, I_MAX_RN, I_SUMSQ, I_NWIN, I_TRANS_U,
+ I_TRANS_R, I_FINAL_RE, I_EFFORT_U, I_EFFORT_R, I_SAT_U, I_SAT_R) = range(len(INFO_NAMES))
+N_INFO = len(INFO_NAMES)
+RMS_WINDOW = 50.0  # seconds: rms_R_e_last_50s is taken over the last 50 s of the horizon
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The record's columns and the last-sample signals of one combination of components."""
+
+    vessel: type[Vessel]
+    reference: type[Reference]
+    disturbance: type[Disturbance]
+    controller: type[Controller]
+
+    @classmethod
+    def of(cls, scenario: Any) -> Layout:
+        """The layout of a scenario's components."""
+        return cls(scenario.component("vessel"), scenario.component("reference"),
+                   scenario.component("disturbance"), scenario.component("controller"))
+
+    @property
+    def signals(self) -> tuple[str, ...]:
+        """The signals of a sample, as kept for the diagnosis of the last one."""
+        return LOOP_SIGNALS + self.controller.signal_names + COMMANDS
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The record's columns, in order."""
+        return (("t",) + self.vessel.state_names + REFERENCE_POSE + self.signals
+                + self.controller.state_names + SENT + self.disturbance.signal_names
+                + self.disturbance.state_names)

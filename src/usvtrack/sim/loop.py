@@ -1,0 +1,260 @@
+"""The sampled-data closed loop (SPEC.md §9), written once for every combination of components.
+
+At every control sample ``t_k = k Ts`` (k = 0 … N, N = round(T/Ts)) the reference gives η_d and
+its rates, the controller computes ``(τ_u, τ_r)`` from the measured state, the actuator and the
+quantizers turn them into ``(Q(τ_u), Q(τ_r))``, and the vessel and the reference's state advance
+over ``[t_k, t_k + Ts]`` by one classical RK4 step with the commands held (zero-order hold) and
+the disturbance evaluated at the stage times. This is the one place where integration happens.
+
+The names between the ``<components>`` markers are the kernels the loop calls. This file binds
+the paper's; :mod:`usvtrack.sim.compose` writes a copy of it with the chosen components' kernels
+bound there instead, compiled and cached on disk per combination. A run that meets numerical
+trouble — the prescribed bound reached, a singular command, a non-finite or runaway value —
+stops at that sample with a status and a diagnosis; everything recorded before it is kept.
+"""
+
+from __future__ import annotations
+
+import math
+
+from usvtrack.control.funnel import performance_bound
+from usvtrack.control.paper import paper_init, paper_step
+from usvtrack.control.quantizer import quantizer_init, quantizer_step
+from usvtrack.core.jit import all_finite, kernel, store
+from usvtrack.core.status import D_BOUND, D_EST, D_RN, D_STATE, D_TAU, DIVERGED, OK, PP_VIOLATED
+from usvtrack.core.trig import rotate
+from usvtrack.models.actuator import saturation_step
+from usvtrack.models.disturbance import keep_state, no_state, sinusoid_stages
+from usvtrack.models.reference import position_error, target_init, target_output, target_rhs
+from usvtrack.models.vessel import paper_rhs
+from usvtrack.sim.layout import (
+    I_DETAIL,
+    I_EFFORT_R,
+    I_EFFORT_U,
+    I_FINAL_RE,
+    I_MAX_RN,
+    I_NWIN,
+    I_ROWS,
+    I_SAMPLES,
+    I_SAT_R,
+    I_SAT_U,
+    I_STATUS,
+    I_SUMSQ,
+    I_T_END,
+    I_TRANS_R,
+    I_TRANS_U,
+)
+
+# <components>
+vessel_rhs = paper_rhs
+reference_init = target_init
+reference_rhs = target_rhs
+reference_output = target_output
+disturbance_init = no_state
+disturbance_update = keep_state
+disturbance_stages = sinusoid_stages
+actuator_init = no_state
+actuator_step = saturation_step
+quantizer_u_init = quantizer_init
+quantizer_u_step = quantizer_step
+quantizer_r_init = quantizer_init
+quantizer_r_step = quantizer_step
+controller_init = paper_init
+controller_step = paper_step
+# </components>
+
+
+@kernel
+def _stage(t, xs, c, s, c_d, s_d, tau_u, tau_r, w, pv, pr):
+    """Derivative of the integrated state ``xs = (x, y, ψ, u, v, r, η_d)``: the vessel under the
+    held commands plus the disturbance ``w``, then the reference's ``η̇_d``. ``c, s`` and
+    ``c_d, s_d`` are the cosines and sines of ψ and of ``η_d[2]``."""
+    d = vessel_rhs(c, s, (xs[3], xs[4], xs[5]), (tau_u + w[0], w[1], tau_r + w[2]), pv)
+    g = reference_rhs(t, c_d, s_d, (xs[6], xs[7], xs[8]), pr)
+    return (d[0], d[1], d[2], d[3], d[4], d[5], g[0], g[1], g[2])
+
+
+@kernel
+def _axpy(x, a, k):
+    """``x + a·k`` for 9-tuples."""
+    return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3], x[4] + a * k[4],
+            x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7], x[8] + a * k[8])
+
+
+@kernel
+def rk4_step(t, h, xs, tau_u, tau_r, w, pv, pr):
+    """Classical RK4 over ``[t, t + h]``, commands held (zero-order hold); returns the state at
+    ``t + h``. ``w`` holds the disturbance at ``t``, ``t + h/2`` and ``t + h``.
+
+    Every stage's sines and cosines of the two headings are those of the step's start rotated
+    by the stage increment (:func:`usvtrack.core.trig.rotate`), exact to rounding.
+    """
+    w1, wm, we = w
+    c1, s1 = math.cos(xs[2]), math.sin(xs[2])
+    cd, sd = math.cos(xs[8]), math.sin(xs[8])
+    k1 = _stage(t, xs, c1, s1, cd, sd, tau_u, tau_r, w1, pv, pr)
+    c, s = rotate(c1, s1, 0.5 * h * k1[2])
+    c_d, s_d = rotate(cd, sd, 0.5 * h * k1[8])
+    k2 = _stage(t + 0.5 * h, _axpy(xs, 0.5 * h, k1), c, s, c_d, s_d, tau_u, tau_r, wm, pv, pr)
+    c, s = rotate(c1, s1, 0.5 * h * k2[2])
+    c_d, s_d = rotate(cd, sd, 0.5 * h * k2[8])
+    k3 = _stage(t + 0.5 * h, _axpy(xs, 0.5 * h, k2), c, s, c_d, s_d, tau_u, tau_r, wm, pv, pr)
+    c, s = rotate(c1, s1, h * k3[2])
+    c_d, s_d = rotate(cd, sd, h * k3[8])
+    k4 = _stage(t + h, _axpy(xs, h, k3), c, s, c_d, s_d, tau_u, tau_r, we, pv, pr)
+    h6 = h / 6.0
+    return (xs[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            xs[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            xs[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            xs[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            xs[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            xs[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+            xs[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+            xs[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
+            xs[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]))
+
+
+@kernel
+def initial_state(eta_nu0, pr):
+    """The integrated state at t = 0: the vessel's ``(η, ν)`` and the reference's ``η_d(0)``."""
+    e = reference_init(pr)
+    return (eta_nu0[0], eta_nu0[1], eta_nu0[2], eta_nu0[3], eta_nu0[4], eta_nu0[5],
+            e[0], e[1], e[2])
+
+
+@kernel
+def _measure(t, xs, pr, pf):
+    """At a sample: the reference output, the measured ``(η, ν)`` and ``(x_e, y_e, R_e, b1,
+    ḃ1)`` of (10) and (15)."""
+    ref = reference_output(t, (xs[6], xs[7], xs[8]), pr)
+    x_e, y_e, R_e = position_error(xs[0], xs[1], ref[0], ref[1])
+    b1, b1_dot = performance_bound(t, pf)
+    return ref, (xs[0], xs[1], xs[2], xs[3], xs[4], xs[5]), (x_e, y_e, R_e, b1, b1_dot)
+
+
+@kernel
+def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_win, bound,
+             stop_at_bound, rec, last_sig, info):
+    """The closed loop over samples 0 … N. Fills ``rec`` (rows of the layout's columns, every
+    ``log_every``-th sample), ``last_sig[0]`` (the signals at the last sample reached) and
+    ``info`` (layout ``I_*``); returns the number of rows."""
+    xs = initial_state(eta_nu0, pr)
+    ds = disturbance_init(pd)
+    acs = actuator_init(pa)
+    qs_u = quantizer_u_init(pqu)
+    qs_r = quantizer_r_init(pqr)
+    ref, eta_nu, track = _measure(0.0, xs, pr, pf)
+    status, detail, cs = controller_init(0.0, eta_nu, ref, track, pm, pc)
+    Qu_prev = 0.0
+    Qr_prev = 0.0
+    max_rn = 0.0
+    sumsq = 0.0
+    nwin = 0
+    trans_u = 0
+    trans_r = 0
+    rows = 0
+    samples = 0
+    final_re = math.nan
+    effort_u = 0.0
+    effort_r = 0.0
+    sat_u = 0
+    sat_r = 0
+    t_end = 0.0
+    for k in range(N + 1):
+        t = k * Ts
+        t_end = t
+        ref, eta_nu, track = _measure(t, xs, pr, pf)
+        R_e = track[2]
+        b1 = track[3]
+        R_n = R_e / b1  # (16)
+        st, det, tau_u, tau_r, sig, cs_next = controller_step(t, Ts, eta_nu, ref, track, cs, pm,
+                                                              pc)
+        if R_n > max_rn:
+            max_rn = R_n
+        if st != OK:
+            status = st
+            detail = det
+            break
+        if stop_at_bound and not R_n < 1.0:
+            status = PP_VIOLATED
+            detail = D_RN
+            break
+        if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
+            status = DIVERGED
+            detail = D_TAU
+            break
+        if abs(tau_u) > bound or abs(tau_r) > bound:
+            status = DIVERGED
+            detail = D_BOUND
+            break
+        tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
+        sat_u += su
+        sat_r += sr
+        Qu, qs_u = quantizer_u_step(tu, qs_u, pqu)
+        Qr, qs_r = quantizer_r_step(tr, qs_r, pqr)
+        if Qu != Qu_prev:
+            trans_u += 1
+        if Qr != Qr_prev:
+            trans_r += 1
+        Qu_prev = Qu
+        Qr_prev = Qr
+        if k >= k_win:
+            sumsq += R_e * R_e
+            nwin += 1
+        samples = k + 1
+        final_re = R_e
+        if k < N:  # the command is held over [t_k, t_k + Ts]
+            effort_u += Qu * Qu * Ts
+            effort_r += Qr * Qr * Ts
+        w = disturbance_stages(t, Ts, ds, pd)
+        if k % log_every == 0:
+            rec[rows, 0] = t
+            o = store(rec, rows, 1, eta_nu)
+            o = store(rec, rows, o, (ref[0], ref[1], ref[2]))
+            o = store(rec, rows, o, (R_e, R_n, b1))
+            o = store(rec, rows, o, sig)
+            o = store(rec, rows, o, (tau_u, tau_r))
+            o = store(rec, rows, o, cs)
+            o = store(rec, rows, o, (Qu, Qr))
+            o = store(rec, rows, o, w[0])
+            store(rec, rows, o, ds)
+            rows += 1
+        if k == N:
+            break
+        xs = rk4_step(t, Ts, xs, Qu, Qr, w, pv, pr)
+        ds = disturbance_update(t, Ts, ds, pd)
+        if not all_finite(xs):
+            status = DIVERGED
+            detail = D_STATE
+            t_end = t + Ts
+            break
+        if abs(xs[3]) > bound or abs(xs[4]) > bound or abs(xs[5]) > bound:
+            status = DIVERGED
+            detail = D_BOUND
+            t_end = t + Ts
+            break
+        if not all_finite(cs_next):
+            status = DIVERGED
+            detail = D_EST
+            t_end = t + Ts
+            break
+        cs = cs_next
+    o = store(last_sig, 0, 0, (R_e, R_n, b1))
+    o = store(last_sig, 0, o, sig)
+    store(last_sig, 0, o, (tau_u, tau_r))
+    info[I_STATUS] = status
+    info[I_DETAIL] = detail
+    info[I_SAMPLES] = samples
+    info[I_ROWS] = rows
+    info[I_T_END] = t_end
+    info[I_MAX_RN] = max_rn
+    info[I_SUMSQ] = sumsq
+    info[I_NWIN] = nwin
+    info[I_TRANS_U] = trans_u
+    info[I_TRANS_R] = trans_r
+    info[I_FINAL_RE] = final_re
+    info[I_EFFORT_U] = effort_u
+    info[I_EFFORT_R] = effort_r
+    info[I_SAT_U] = sat_u
+    info[I_SAT_R] = sat_r
+    return rows

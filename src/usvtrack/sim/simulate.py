@@ -1,0 +1,98 @@
+"""One run: a scenario's components assembled into the compiled loop (:mod:`usvtrack.sim.loop`)
+and its record turned into a :class:`~usvtrack.sim.result.Result`."""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..config import Scenario, load_config
+from .compose import loop_module
+from .layout import N_INFO, RMS_WINDOW, Layout
+from .result import Result
+
+__all__ = ["simulate", "KernelArgs", "kernel_args", "run_kernel"]
+
+
+class KernelArgs(NamedTuple):
+    """A scenario as the tuples and scalars of :func:`usvtrack.sim.loop.run_loop`, in its
+    argument order."""
+
+    eta_nu0: tuple
+    pv: tuple
+    pr: tuple
+    pd: tuple
+    pa: tuple
+    pqu: tuple
+    pqr: tuple
+    pc: tuple
+    pm: tuple
+    pf: tuple
+    Ts: float
+    N: int
+    log_every: int
+    k_win: int
+    bound: float
+    stop_at_bound: bool
+
+
+def _kp(s: Scenario, attr: str) -> tuple:
+    return s.component(attr).kernel_params(getattr(s, attr), s)
+
+
+def kernel_args(s: Scenario) -> KernelArgs:
+    """The scenario in kernel form."""
+    i = s.initial
+    eta_nu0 = tuple(float(v) for v in (i.x, i.y, i.psi, i.u, i.v, i.r))
+    sim = s.simulation
+    N = sim.n_steps
+    k_win = max(0, N - int(round(RMS_WINDOW / sim.Ts)))
+    ctrl = s.component("controller")
+    pm = s.component("vessel").nominal(s.vessel)
+    return KernelArgs(eta_nu0, _kp(s, "vessel"), _kp(s, "reference"), _kp(s, "disturbance"),
+                      _kp(s, "actuator"), _kp(s, "quantizer_u"), _kp(s, "quantizer_r"),
+                      _kp(s, "controller"), pm, s.performance.kernel_params(),
+                      float(sim.Ts), int(N), int(sim.log_every), int(k_win),
+                      float(sim.divergence_bound), bool(ctrl.stops_at_bound(s.controller)))
+
+
+def run_kernel(s: Scenario, args: KernelArgs | None = None, rows: int | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Layout]:
+    """Run the compiled loop of ``s``; returns ``(record, info, last signals, layout)``.
+
+    ``rows`` sizes the record (default: every ``log_every``-th sample).
+    """
+    args = args or kernel_args(s)
+    layout = Layout.of(s)
+    n = args.N // args.log_every + 1 if rows is None else rows
+    rec = np.empty((n, len(layout.columns)))
+    last_sig = np.full((1, len(layout.signals)), np.nan)
+    info = np.zeros(N_INFO)
+    used = loop_module(s).run_loop(*args, rec, last_sig, info)
+    return rec[:used], info, last_sig[0], layout
+
+
+def simulate(config: Scenario | str | Any, *, log_every: int | None = None) -> Result:
+    """Run one scenario.
+
+    Parameters
+    ----------
+    config : Scenario or str
+        A scenario, a preset name (``"paper-II"``) or the path of a TOML file.
+    log_every : int, optional
+        Record every N-th control sample (overrides ``simulation.log_every``). Summary metrics
+        always use every sample.
+
+    Returns
+    -------
+    Result
+        Named signals, status (``ok``, ``pp_violated``, ``singular``, ``diverged``), diagnosis and
+        summary. A failed run keeps everything recorded up to the failing sample.
+    """
+    if not isinstance(config, Scenario):
+        config = load_config(config)
+    if log_every is not None:
+        config = config.replace(simulation=config.simulation.replace(log_every=int(log_every)))
+    rec, info, last_sig, layout = run_kernel(config)
+    return Result.from_kernel(config, rec, layout, info, last_sig)

@@ -1,0 +1,1 @@
+"""Studies: sweeps, Monte Carlo, fair comparisons, over many runs."""
