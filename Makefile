@@ -19,11 +19,11 @@ paper: $(STAMP)
 	$(VENV)/bin/usvtrack paper --out $(OUT)
 
 test: $(STAMP)
-	$(PY) -m ruff check src tests benchmarks
+	$(PY) -m ruff check src tests benchmarks examples
 	$(PY) -m pytest
 
 lint: $(STAMP)
-	$(PY) -m ruff check src tests benchmarks
+	$(PY) -m ruff check src tests benchmarks examples
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench.py --baseline benchmarks/baseline.json

@@ -51,9 +51,9 @@ def batch_configs(n: int, T: float, seed: int = 0):
     """Monte-Carlo-style cases around Scenario I: initial position 2-20 m from the target in any
     direction, roughly facing it, disturbance amplitude and quantizer density drawn per case."""
     import numpy as np
-    from usvtrack.control.quantizer import HysteresisLogQuantizer
 
     import usvtrack
+    from usvtrack.control.quantizer import HysteresisLogQuantizer
 
     rng = np.random.default_rng(seed)
     base = usvtrack.paper_scenario("I")

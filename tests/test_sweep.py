@@ -9,6 +9,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -18,6 +19,8 @@ import usvtrack
 from usvtrack import ConfigError
 from usvtrack.studies.study import loads_study
 from usvtrack.studies.sweep import export, open_store, report, run_study
+
+PLUGINS = Path(__file__).parent / "plugins"
 
 STUDY = """
 [study]
@@ -240,11 +243,16 @@ def test_export_report_progress_and_timeseries(tmp_path):
 def test_worker_dying_mid_chunk_is_retried(tmp_path, monkeypatch, backend):
     if backend == "dask":
         pytest.importorskip("dask.distributed")
-    p = write_study(tmp_path, reps=4)
+    # the fault is a test plug-in controller (tests/plugins/faulty_controller.py)
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    monkeypatch.setenv("PYTHONPATH", str(PLUGINS))
+    p = tmp_path / "s.toml"
+    p.write_text(STUDY.format(reps=4, T=2.0).replace(
+        "[set]", '[set]\n"controller.name" = "faulty_controller:DieOnce"'))
     ref = tmp_path / "ref"
     run_study(p, ref, workers=1, progress=False)
     marker = tmp_path / "died"
-    monkeypatch.setenv("USVTRACK_FAULT_DIE_ONCE", str(marker))
+    monkeypatch.setenv("USVTRACK_TEST_DIE_ONCE", str(marker))
     out = tmp_path / "out"
     kw = {"dask": "local:2"} if backend == "dask" else {"workers": 2}
     res = run_study(p, out, chunk_size=2, progress=False, **kw)

@@ -125,10 +125,12 @@ def _sweep_parser(verb: str) -> argparse.ArgumentParser:
     return p
 
 
-def _check_out(path: str) -> Path:
+def _check_out(path: str, create: bool = True) -> Path:
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise ConfigError("--out", path, "must be a directory (a file of that name exists)")
+    if not create:
+        return out
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -176,7 +178,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         return 0
     if args.cmd == "run":
         scenario = cfg.load_config(args.config)
-        out = _check_out(args.out)
+        out = _check_out(args.out, create=False)  # created by save(), once the run exists
         from .sim.simulate import simulate
 
         result = simulate(scenario, log_every=args.log_every)

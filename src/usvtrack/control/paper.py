@@ -228,8 +228,7 @@ def paper_step(t, Ts, eta_nu, ref, track, cs, pm, pk):
     u, v, r = eta_nu[3], eta_nu[4], eta_nu[5]
     m11, m22, m33 = pm
     u_c, r_c, beta1, D1h, lam1, beta2, D2h, lam2 = cs
-    eps1 = pc[EPS1]
-    eps2 = pc[EPS2]
+    eps1, eps2 = pc[EPS1], pc[EPS2]
 
     uc_dot = (alpha_u - u_c) / pc[IOTA1]  # (24)
     rc_dot = (alpha_r - r_c) / pc[IOTA2]  # (47)
@@ -237,53 +236,56 @@ def paper_step(t, Ts, eta_nu, ref, track, cs, pm, pk):
     r_e = r_c - r
     h = rbf_norm(u, v, r, prbf)  # (7)-(8)
 
-    # surge channel (31)-(36)
+    # surge channel (31)-(33) and yaw channel (54)-(56): one law, two channels
     eta_t = uc_dot - (m22 / m11) * v * r + Gamma_R * R_t * cos_e
-    bh1 = beta1 * beta1 * h * h
-    k_u = bh1 / math.sqrt(bh1 * u_e * u_e + eps1) + D1h * D1h / math.sqrt(
-        D1h * D1h * u_e * u_e + eps1)  # (33)
-    tau_u_star = eta_t * eta_t * u_e / math.sqrt(eta_t * eta_t * u_e * u_e + eps1) + (
-        pc[K2] + k_u) * u_e  # (32)
-    tau_u = m11 * lam1 * tau_u_star  # (31)
-
-    # yaw channel (54)-(59)
+    tau_u_star, tau_u = _channel(u_e, eta_t, beta1, D1h, lam1, h, pc[K2], eps1, m11)
     eta_r = rc_dot - ((m11 - m22) / m33) * u * v + psi_y
-    bh2 = beta2 * beta2 * h * h
-    k_r = bh2 / math.sqrt(bh2 * r_e * r_e + eps2) + D2h * D2h / math.sqrt(
-        D2h * D2h * r_e * r_e + eps2)  # (56)
-    tau_r_star = eta_r * eta_r * r_e / math.sqrt(eta_r * eta_r * r_e * r_e + eps2) + (
-        pc[K4] + k_r) * r_e  # (55)
-    tau_r = m33 * lam2 * tau_r_star  # (54)
+    tau_r_star, tau_r = _channel(r_e, eta_r, beta2, D2h, lam2, h, pc[K4], eps2, m33)
 
     sig = (R_t, psi_r, psi_e, psi_r_dot, alpha_u, alpha_r, u_e, r_e, h, eta_t, eta_r,
            tau_u_star, tau_r_star)
-    # forward Euler over one sample: filters and the six adaptive laws
-    if pc[PROJ] != 0.0:  # robust: projection onto bounds instead of leakage
-        emax = pc[EST_MAX]
-        if emax > 0.0:  # beta_hat, D_hat projected onto [0, emax], no leakage
-            b1n = _proj(beta1 + Ts * pc[C1] * h * abs(u_e), 0.0, emax)
-            D1n = _proj(D1h + Ts * pc[C3] * abs(u_e), 0.0, emax)
-            b2n = _proj(beta2 + Ts * pc[C7] * h * abs(r_e), 0.0, emax)
-            D2n = _proj(D2h + Ts * pc[C9] * abs(r_e), 0.0, emax)
-        else:  # the paper's (34), (35), (57), (58)
-            b1n = beta1 + Ts * pc[C1] * (h * abs(u_e) - pc[C2] * beta1)
-            D1n = D1h + Ts * pc[C3] * (abs(u_e) - pc[C4] * D1h)
-            b2n = beta2 + Ts * pc[C7] * (h * abs(r_e) - pc[C8] * beta2)
-            D2n = D2h + Ts * pc[C9] * (abs(r_e) - pc[C10] * D2h)
-        nxt = (u_c + Ts * uc_dot, r_c + Ts * rc_dot, b1n, D1n,
-               _proj(lam1 + Ts * pc[C5] * u_e * tau_u_star, pc[LAM_LO], pc[LAM_HI]),
-               b2n, D2n,
-               _proj(lam2 + Ts * pc[C11] * r_e * tau_r_star, pc[LAM_LO], pc[LAM_HI]))
-        return OK, D_NONE, tau_u, tau_r, sig, nxt
-    nxt = (u_c + Ts * uc_dot,
-           r_c + Ts * rc_dot,
-           beta1 + Ts * pc[C1] * (h * abs(u_e) - pc[C2] * beta1),  # (34)
-           D1h + Ts * pc[C3] * (abs(u_e) - pc[C4] * D1h),  # (35)
-           lam1 + Ts * pc[C5] * (u_e * tau_u_star - pc[C6] * lam1),  # (36)
-           beta2 + Ts * pc[C7] * (h * abs(r_e) - pc[C8] * beta2),  # (57)
-           D2h + Ts * pc[C9] * (abs(r_e) - pc[C10] * D2h),  # (58)
-           lam2 + Ts * pc[C11] * (r_e * tau_r_star - pc[C12] * lam2))  # (59)
+    # forward Euler over one sample: filters and the six adaptive laws (34)-(36), (57)-(59)
+    b1n, D1n, lam1n = _adapt(beta1, D1h, lam1, u_e, tau_u_star, h, Ts, pc, C1)
+    b2n, D2n, lam2n = _adapt(beta2, D2h, lam2, r_e, tau_r_star, h, Ts, pc, C7)
+    nxt = (u_c + Ts * uc_dot, r_c + Ts * rc_dot, b1n, D1n, lam1n, b2n, D2n, lam2n)
     return OK, D_NONE, tau_u, tau_r, sig, nxt
+
+
+@kernel
+def _channel(e, eta, beta, D_hat, lam, h, gain, eps, m):
+    """One channel's command: surge (31)-(33) or yaw (54)-(56).
+
+    ``e`` the velocity error (u_e or r_e), ``eta`` its η (η_t or η_r), ``gain`` k2 or k4,
+    ``eps`` ε1 or ε2, ``m`` m11 or m33. Returns ``(τ*, τ)``.
+    """
+    bh = beta * beta * h * h
+    k = bh / math.sqrt(bh * e * e + eps) + D_hat * D_hat / math.sqrt(
+        D_hat * D_hat * e * e + eps)  # (33), (56)
+    tau_star = eta * eta * e / math.sqrt(eta * eta * e * e + eps) + (gain + k) * e  # (32), (55)
+    return tau_star, m * lam * tau_star  # (31), (54)
+
+
+@kernel
+def _adapt(beta, D_hat, lam, e, tau_star, h, Ts, pc, i):
+    """One channel's three adaptive laws over one sample (forward Euler): surge (34)-(36) with
+    ``i = C1`` (rates and leakages c1 … c6) or yaw (57)-(59) with ``i = C7`` (c7 … c12).
+
+    The robust ``projection`` replaces the leakage of λ̂ (and, with ``estimate_max > 0``, of
+    β̂ and D̂) by projection onto bounds (Ioannou & Sun 1996).
+    """
+    c_b, l_b, c_D, l_D, c_l, l_l = pc[i], pc[i + 1], pc[i + 2], pc[i + 3], pc[i + 4], pc[i + 5]
+    emax = pc[EST_MAX]
+    if pc[PROJ] != 0.0 and emax > 0.0:  # beta_hat, D_hat projected onto [0, emax]
+        b_n = _proj(beta + Ts * c_b * h * abs(e), 0.0, emax)
+        D_n = _proj(D_hat + Ts * c_D * abs(e), 0.0, emax)
+    else:  # the paper's (34)-(35), (57)-(58)
+        b_n = beta + Ts * c_b * (h * abs(e) - l_b * beta)
+        D_n = D_hat + Ts * c_D * (abs(e) - l_D * D_hat)
+    if pc[PROJ] != 0.0:  # robust: lambda_hat by projection onto [lambda_lo, lambda_hi]
+        lam_n = _proj(lam + Ts * c_l * e * tau_star, pc[LAM_LO], pc[LAM_HI])
+    else:  # the paper's (36), (59)
+        lam_n = lam + Ts * c_l * (e * tau_star - l_l * lam)
+    return b_n, D_n, lam_n
 
 
 @kernel
@@ -325,6 +327,11 @@ class PaperLaw(Controller):
 
     @classmethod
     def diagnose(cls, detail: int, at: str, sig: dict[str, float], config: Any) -> str | None:
+        if detail == D_RN:
+            return (f"prescribed performance violated {at}: R_e = {sig['R_e']:.6g} m reached "
+                    f"b1 = {sig['b1']:.6g} m (R_n = {sig['R_n']:.6g} >= 1), where the transform "
+                    "(17) R_t = tan(pi R_n / 2) is undefined; data kept up to the previous "
+                    "sample")
         if detail != D_COS:
             return None
         return (f"singular surge command {at}: cos(psi_e) = {math.cos(sig['psi_e']):.3g} "

@@ -21,7 +21,17 @@ from usvtrack.control.funnel import performance_bound
 from usvtrack.control.paper import paper_init, paper_step
 from usvtrack.control.quantizer import quantizer_init, quantizer_step
 from usvtrack.core.jit import all_finite, kernel, store
-from usvtrack.core.status import D_BOUND, D_EST, D_RN, D_STATE, D_TAU, DIVERGED, OK, PP_VIOLATED
+from usvtrack.core.status import (
+    D_BOUND,
+    D_EST,
+    D_NONE,
+    D_RN,
+    D_STATE,
+    D_TAU,
+    DIVERGED,
+    OK,
+    PP_VIOLATED,
+)
 from usvtrack.core.trig import rotate
 from usvtrack.models.actuator import saturation_step
 from usvtrack.models.disturbance import keep_state, no_state, sinusoid_stages
@@ -133,6 +143,30 @@ def _measure(t, xs, pr, pf):
 
 
 @kernel
+def _command_trouble(tau_u, tau_r, bound):
+    """``D_TAU`` for a non-finite command, ``D_BOUND`` for one beyond ``bound``, else
+    ``D_NONE``."""
+    if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
+        return D_TAU
+    if abs(tau_u) > bound or abs(tau_r) > bound:
+        return D_BOUND
+    return D_NONE
+
+
+@kernel
+def _state_trouble(xs, cs_next, bound):
+    """After a step: ``D_STATE`` for a non-finite plant state, ``D_BOUND`` for a velocity beyond
+    ``bound``, ``D_EST`` for a non-finite controller state, else ``D_NONE``."""
+    if not all_finite(xs):
+        return D_STATE
+    if abs(xs[3]) > bound or abs(xs[4]) > bound or abs(xs[5]) > bound:
+        return D_BOUND
+    if not all_finite(cs_next):
+        return D_EST
+    return D_NONE
+
+
+@kernel
 def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_win, bound,
              stop_at_bound, rec, last_sig, info):
     """The closed loop over samples 0 … N. Fills ``rec`` (rows of the layout's columns, every
@@ -179,13 +213,10 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_
             status = PP_VIOLATED
             detail = D_RN
             break
-        if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
+        det = _command_trouble(tau_u, tau_r, bound)
+        if det != D_NONE:
             status = DIVERGED
-            detail = D_TAU
-            break
-        if abs(tau_u) > bound or abs(tau_r) > bound:
-            status = DIVERGED
-            detail = D_BOUND
+            detail = det
             break
         tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
         sat_u += su
@@ -223,19 +254,10 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_
             break
         xs = rk4_step(t, Ts, xs, Qu, Qr, w, pv, pr)
         ds = disturbance_update(t, Ts, ds, pd)
-        if not all_finite(xs):
+        det = _state_trouble(xs, cs_next, bound)
+        if det != D_NONE:
             status = DIVERGED
-            detail = D_STATE
-            t_end = t + Ts
-            break
-        if abs(xs[3]) > bound or abs(xs[4]) > bound or abs(xs[5]) > bound:
-            status = DIVERGED
-            detail = D_BOUND
-            t_end = t + Ts
-            break
-        if not all_finite(cs_next):
-            status = DIVERGED
-            detail = D_EST
+            detail = det
             t_end = t + Ts
             break
         cs = cs_next

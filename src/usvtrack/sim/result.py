@@ -135,7 +135,7 @@ def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray,
     sig = dict(zip(layout.signals, (float(x) for x in last_sig), strict=True))
     t_end = float(info[I_T_END])
     samples = int(info[I_SAMPLES])
-    message = diagnose(status, detail, t_end, sig, config, samples)
+    message = diagnose(status, detail, t_end, sig, config, samples, float(info[I_MAX_RN]))
     nwin = int(info[I_NWIN])
     rms = math.sqrt(info[I_SUMSQ] / nwin) if nwin else None
     final = float(info[I_FINAL_RE])
@@ -184,20 +184,24 @@ def _failure(status: str, detail: int, t_end: float, sig: dict[str, float],
 
 
 def diagnose(status: str, detail: int, t_end: float, sig: dict[str, float], config: Any,
-             samples: int) -> str:
+             samples: int, max_R_n: float = 0.0) -> str:
     """One-paragraph diagnosis of how a run ended."""
     T = config.simulation.T
-    if status == "ok":
-        return (f"completed {T:g} s ({samples} control samples); R_e stayed inside b1(t)")
-    at = f"at t = {t_end:.4f} s (sample {samples})"
     ctrl = config.component("controller")
+    if status == "ok":
+        done = f"completed {T:g} s ({samples} control samples); "
+        if max_R_n < 1.0:
+            return done + "R_e stayed inside b1(t)"
+        return done + (f"R_e left b1(t) (max R_n = {max_R_n:.4g}), which does not end a run of "
+                       f"controller {config.controller_name!r}")
+    at = f"at t = {t_end:.4f} s (sample {samples})"
     own = ctrl.diagnose(detail, at, sig, config)
     if own is not None:
         return own
     if detail == D_RN:
         return (f"prescribed performance violated {at}: R_e = {sig['R_e']:.6g} m reached "
-                f"b1 = {sig['b1']:.6g} m (R_n = {sig['R_n']:.6g} >= 1), where the transform "
-                "(17) R_t = tan(pi R_n / 2) is undefined; data kept up to the previous sample")
+                f"b1 = {sig['b1']:.6g} m (R_n = {sig['R_n']:.6g} >= 1); data kept up to the "
+                "previous sample")
     near = ctrl.hint(sig, config)
     if detail == D_TAU:
         return (f"diverged {at}: the command is not finite (tau_u = {sig['tau_u']:.6g}, "

@@ -3,11 +3,13 @@ and its record turned into a :class:`~usvtrack.sim.result.Result`."""
 
 from __future__ import annotations
 
+import os
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..config import Scenario, load_config
+from ..core.params import ConfigError
 from .compose import loop_module
 from .layout import N_INFO, RMS_WINDOW, Layout
 from .result import Result
@@ -57,6 +59,31 @@ def kernel_args(s: Scenario) -> KernelArgs:
                       float(sim.divergence_bound), bool(ctrl.stops_at_bound(s.controller)))
 
 
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation (Linux ``MemAvailable``, else physical)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_record_fits(s: Scenario, rows: int, columns: int) -> None:
+    """Refuse, up front, a record that would need more than half the available memory."""
+    need = rows * columns * 8
+    have = available_memory()
+    if need > have // 2:
+        every = -(-need // (have // 2)) * s.simulation.log_every
+        raise ConfigError(
+            "simulation.log_every", s.simulation.log_every,
+            f"the record of T/Ts = {s.simulation.n_steps} samples x {columns} columns needs "
+            f"{need / 2**30:.3g} GiB, more than half the {have / 2**30:.3g} GiB available: "
+            f"record fewer samples with --log-every {every} or more (simulation.log_every)")
+
+
 def run_kernel(s: Scenario, args: KernelArgs | None = None, rows: int | None = None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Layout]:
     """Run the compiled loop of ``s``; returns ``(record, info, last signals, layout)``.
@@ -66,6 +93,7 @@ def run_kernel(s: Scenario, args: KernelArgs | None = None, rows: int | None = N
     args = args or kernel_args(s)
     layout = Layout.of(s)
     n = args.N // args.log_every + 1 if rows is None else rows
+    check_record_fits(s, n, len(layout.columns))
     rec = np.empty((n, len(layout.columns)))
     last_sig = np.full((1, len(layout.signals)), np.nan)
     info = np.zeros(N_INFO)

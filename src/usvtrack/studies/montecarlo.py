@@ -98,11 +98,8 @@ def run_montecarlo(out: str | Path, *, cases: int = 1000, seed: int = 20261213,
         d = out / half
         run_study(study, d, workers=workers, dask=dask, progress=progress, force_new=True)
         report(d)
-        store = open_store(d)
-        try:
+        with open_store(d) as store:
             df = store.frame()
-        finally:
-            store.close()
         counts = df["status"].value_counts().to_dict()
         for k, v in counts.items():
             totals[k] = totals.get(k, 0) + int(v)

@@ -113,13 +113,27 @@ class Store:
     def close(self) -> None:
         self.db.close()
 
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
 
 def _meta(db: sqlite3.Connection, key: str) -> str | None:
     try:
         row = db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-    except sqlite3.OperationalError:  # no meta table
-        return None
+    except sqlite3.OperationalError as exc:
+        if "no such table" in str(exc):  # a store killed before it had a schema
+            return None
+        raise ConfigError("DIR", str(db_path(db)), f"cannot read {STORE}: {exc} (another "
+                          "process may hold it; try again when it has finished)") from None
     return None if row is None else row[0]
+
+
+def db_path(db: sqlite3.Connection) -> str:
+    """The file of an open SQLite connection."""
+    return db.execute("PRAGMA database_list").fetchone()[2]
 
 
 def _sql(v: Any) -> Any:
@@ -143,11 +157,8 @@ def open_store(out: str | Path, study: Study | None = None, *, force_new: bool =
     if study is None:
         if not path.exists():
             raise ConfigError("DIR", str(out), f"holds no study ({STORE} not found)")
-        db = sqlite3.connect(path)
-        try:
+        with contextlib.closing(sqlite3.connect(path)) as db:
             text = _meta(db, "study")
-        finally:
-            db.close()
         if text is None:
             raise ConfigError("DIR", str(out), f"holds no study ({STORE} has no study recorded)")
         root = out / ".study-root"
@@ -190,7 +201,6 @@ def run_cases(text: str, root: str, indices: list[int], keep_dir: str | None = N
     """
     from ..sim.simulate import simulate
 
-    _fault_injection()
     study = _study_from(text, root)
     rows = []
     for k in indices:
@@ -207,19 +217,6 @@ def run_cases(text: str, root: str, indices: list[int], keep_dir: str | None = N
                **{m: summary[m] for m in METRICS}, "wall_s": time.perf_counter() - t0}
         rows.append(row)
     return rows
-
-
-def _fault_injection() -> None:
-    """Test hook: with ``USVTRACK_FAULT_DIE_ONCE=FILE`` set, the first task to start after
-    creating FILE kills its own process (a worker dying mid-chunk)."""
-    marker = os.environ.get("USVTRACK_FAULT_DIE_ONCE")
-    if marker:
-        try:
-            fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            return
-        os.close(fd)
-        os._exit(17)
 
 
 def _chunks(todo: list[int], size: int) -> Iterator[list[int]]:
@@ -296,9 +293,8 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
         _dask_spec(dask)  # a bad address is an error before anything is created
     root = study.root
     out = Path(out)
-    store = open_store(out, study, force_new=force_new)
-    (out / ".study-root").write_text(root)
-    try:
+    with open_store(out, study, force_new=force_new) as store:
+        (out / ".study-root").write_text(root)
         done = store.finished()
         todo = [k for k in range(study.n_cases) if k not in done]
         keep_dir = None
@@ -324,8 +320,6 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
         finished = len(store.finished())
         return {"cases": study.n_cases, "finished": finished, "ran": finished - len(done),
                 "remaining": study.n_cases - finished}
-    finally:
-        store.close()
 
 
 def _run_local(workers: int, text: str, root: str, chunks: list[list[int]],
@@ -415,12 +409,9 @@ def rerun_case(out: str | Path, case_id: str, dest: str | Path, *, figures: bool
     """Rerun one stored case alone and write its full outputs into ``dest``."""
     from ..sim.simulate import simulate
 
-    store = open_store(out)
-    try:
+    with open_store(out) as store:
         k = store.study.case_index(case_id)
         cfg, _values, _seed = store.study.case(k)
-    finally:
-        store.close()
     r = simulate(cfg)
     r.save(dest)
     if figures:
@@ -434,11 +425,8 @@ def export(out: str | Path, fmt: str = "parquet", dest: str | Path | None = None
     """Write the store's cases as ``cases.parquet`` or ``cases.csv`` (in ``out`` by default)."""
     if fmt not in ("parquet", "csv"):
         raise ConfigError("--format", fmt, "must be parquet or csv")
-    store = open_store(out)
-    try:
+    with open_store(out) as store:
         df = store.frame()
-    finally:
-        store.close()
     path = Path(dest) if dest else Path(out) / f"cases.{fmt}"
     if fmt == "parquet":
         df.to_parquet(path, index=False)
@@ -459,12 +447,9 @@ def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int 
     from ..outputs.plots import plot_study_metric, plot_study_scatter
 
     out = Path(out)
-    store = open_store(out)
-    try:
+    with open_store(out) as store:
         df = store.frame()
         study = store.study
-    finally:
-        store.close()
     metrics = [m for m in metrics if m in df.columns]
     figdir = out / "report"
     figdir.mkdir(exist_ok=True)

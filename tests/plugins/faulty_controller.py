@@ -1,0 +1,35 @@
+"""A test-only plug-in: the paper's law, except that the first case built after the file named by
+``USVTRACK_TEST_DIE_ONCE`` is created kills its own process (a worker dying mid-chunk). The
+fault lives here, in the tests, not in the package."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from usvtrack.control.paper import PaperControllerParams, PaperLaw
+
+
+@dataclass(frozen=True)
+class DieOnceParams(PaperControllerParams):
+    """The paper's gains."""
+
+
+class DieOnce(PaperLaw):
+    """The paper's law; its process dies once, when its kernel parameters are first built."""
+
+    name = "die-once"
+    params_class = DieOnceParams
+
+    @classmethod
+    def kernel_params(cls, params, scenario):
+        marker = os.environ.get("USVTRACK_TEST_DIE_ONCE")
+        if marker:
+            try:
+                fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                pass
+            else:
+                os.close(fd)
+                os._exit(17)
+        return super().kernel_params(params, scenario)
