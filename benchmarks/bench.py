@@ -39,10 +39,16 @@ def import_time(n: int = 5) -> float:
     return statistics.median(float(_py(code)) for _ in range(n))
 
 
-def first_call(env: dict | None = None) -> float:
-    """Wall time of the first simulate() in a new process (import excluded)."""
+#: a combination of components other than the paper's: open loop, calm water, no quantizer
+OTHER = ("s=s.set('controller.name', 'open-loop').set('disturbance.kind', 'none')"
+         ".set('quantizer.u.kind', 'none').set('quantizer.r.kind', 'none');")
+
+
+def first_call(env: dict | None = None, change: str = "") -> float:
+    """Wall time of the first simulate() in a new process (import excluded); ``change`` edits
+    the scenario ``s`` (another combination of components) before the timer starts."""
     code = ("import time, usvtrack; s=usvtrack.paper_scenario('I');"
-            "s=s.replace(simulation=s.simulation.replace(T=0.01));"
+            "s=s.replace(simulation=s.simulation.replace(T=0.01));" + change +
             "t=time.perf_counter(); usvtrack.simulate(s); print(time.perf_counter()-t)")
     return float(_py(code, env))
 
@@ -53,7 +59,10 @@ def batch_configs(n: int, T: float, seed: int = 0):
     import numpy as np
 
     import usvtrack
-    from usvtrack.control.quantizer import HysteresisLogQuantizer
+    try:
+        from usvtrack.control.quantizer import HysteresisLogQuantizer
+    except ImportError:  # version 0.1
+        from usvtrack.quantizer import HysteresisLogQuantizer
 
     rng = np.random.default_rng(seed)
     base = usvtrack.paper_scenario("I")
@@ -141,7 +150,12 @@ def main() -> int:
     res["import"] = {"value": import_time(), "unit": "s"}
     with tempfile.TemporaryDirectory() as cold:
         res["first_call_cold"] = {"value": first_call({"USVTRACK_CACHE_DIR": cold}), "unit": "s"}
+    with tempfile.TemporaryDirectory() as cold:
+        res["first_call_cold_other"] = {
+            "value": first_call({"USVTRACK_CACHE_DIR": cold}, OTHER), "unit": "s"}
     res["first_call_warm"] = {"value": first_call(), "unit": "s"}
+    first_call(change=OTHER)
+    res["first_call_warm_other"] = {"value": first_call(change=OTHER), "unit": "s"}
     single = single_run()
     res["single_steps_per_s"] = {"value": single["steps"] / single["seconds"], "unit": "steps/s"}
     res["single_seconds"] = {"value": single["seconds"], "unit": "s"}
@@ -161,7 +175,9 @@ def main() -> int:
         ("pure-Python reference (same equations)", "reference"),
         ("import usvtrack", "import"),
         ("first simulate(), new process, cold cache (compile)", "first_call_cold"),
+        ("  the same, open loop + calm water + no quantizer", "first_call_cold_other"),
         ("first simulate(), new process, warm cache", "first_call_warm"),
+        ("  the same, open loop + calm water + no quantizer", "first_call_warm_other"),
         ("single 200 s run (200,000 steps, every sample logged), median", "single_seconds"),
         ("  the same, best of 11", "single_best_seconds"),
         ("single run speed (median)", "single_steps_per_s"),

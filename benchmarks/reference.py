@@ -65,7 +65,7 @@ def simulate_reference(cfg, n_steps: int | None = None, record: bool = True):
     Returns ``(summary, rows)``: a dict with ``status``, ``samples``, ``max_R_n``,
     ``transmissions_u``, ``transmissions_r`` and a list of per-sample dicts (if ``record``).
     """
-    V, Tg, D, P, K, B = cfg.vessel, cfg.target, cfg.disturbance, cfg.performance, \
+    V, Tg, D, P, K, B = cfg.vessel, cfg.reference, cfg.disturbance, cfg.performance, \
         cfg.controller, cfg.rbf
     Ts = cfg.simulation.Ts
     N = cfg.simulation.n_steps if n_steps is None else n_steps

@@ -391,3 +391,14 @@ def test_every_module_imports_alone():
     r = subprocess.run([sys.executable, "-c", code, *sorted(mods)], capture_output=True,
                        text=True)
     assert r.returncode == 0, r.stderr[-2000:]
+
+
+def test_docs_code_blocks_run():
+    """Every Python block of docs/components.md runs (from the repository root)."""
+    import re
+
+    text = (ROOT / "docs" / "components.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert blocks
+    code = "\n".join(blocks)
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, capture_output=True)

@@ -12,7 +12,13 @@ import usvtrack
 from usvtrack.control.rbf import RBFParams, feature_norm, rbf_norm
 from usvtrack.models import vessel
 from usvtrack.models.disturbance import DisturbanceParams, sinusoid_stages
-from usvtrack.models.reference import TargetParams, target_state, tracking_errors, wrap_angle
+from usvtrack.models.reference import (
+    TargetParams,
+    VirtualTarget,
+    target_state,
+    tracking_errors,
+    wrap_angle,
+)
 from usvtrack.sim.compose import loop_module
 
 rk4_step = loop_module(usvtrack.paper_scenario("I")).rk4_step
@@ -63,7 +69,7 @@ def test_rk4_fourth_order_on_target_circle():
     exact = target_state(T, tp)
     errs = []
     for h in (0.4, 0.2, 0.1, 0.05):
-        traj = _integrate([0, 0, 0, 0, 0, 0, *tp.initial_state], h, int(round(T / h)),
+        traj = _integrate([0, 0, 0, 0, 0, 0, *VirtualTarget.initial(tp)], h, int(round(T / h)),
                           target=tp)
         errs.append(np.abs(traj[-1, 6:9] - exact).max())
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
@@ -100,7 +106,7 @@ def test_psi_r_dot_matches_numerical_derivative():
     """ψ̇_r from (14)/(42) equals the time derivative of the unwrapped azimuth."""
     tp = TargetParams()
     h = 1e-3
-    traj = _integrate([-5, -5, 0.45, 0.4, 0.1, 0.02, *tp.initial_state], h, 3000, Qu=0.05)
+    traj = _integrate([-5, -5, 0.45, 0.4, 0.1, 0.02, *VirtualTarget.initial(tp)], h, 3000, Qu=0.05)
     from usvtrack.models.reference import target_rhs
 
     psi_r, rate = [], []

@@ -18,7 +18,6 @@ from ..core.params import ConfigError, Params, param
 __all__ = ["PerformanceParams", "b1", "transform", "performance_bound"]
 
 B0, B_INF, L = range(3)
-N_PARAMS = 3
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,6 @@ __all__ = [
 
 KIND_NONE, KIND_LOG, KIND_HLQ = 0, 1, 2
 Q_KIND, Q_DELTA, Q_TAU_MIN = range(3)
-N_PARAMS = 3
 
 _DELTA = dict(lo=0.0, hi=1.0, lo_open=True, hi_open=True,
               doc="quantization density delta = (1 - rho)/(1 + rho), 0 < delta < 1")
@@ -134,7 +133,6 @@ def log_quantize(tau, delta, tau_min):
 # which the output holds ([lo, hi] if lo_closed). The band is a cache of thresholds that follow
 # from k: inside it no threshold needs computing; outputs are the same as without it.
 QS_K, QS_S, QS_Q, QS_LO, QS_HI, QS_LO_CLOSED = range(6)
-N_QSTATE = 6
 
 
 @kernel

@@ -21,6 +21,7 @@ Two helpers work on tuples of any length, the empty one included (a component wi
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import os
@@ -47,8 +48,10 @@ def kernel_sources() -> list[Path]:
     return out
 
 
+@functools.cache
 def source_hash() -> str:
-    """Hash of numba's version and of every kernel source file of the package."""
+    """Hash of numba's version and of every kernel source file of the package (read once per
+    process: the package does not change under a running process)."""
     h = hashlib.sha256(numba.__version__.encode())
     for path in kernel_sources():
         h.update(str(path.relative_to(PACKAGE_ROOT)).encode())

@@ -22,7 +22,6 @@ __all__ = ["TargetParams", "VirtualTarget", "target_rhs", "target_output", "targ
            "position_error", "los_errors", "tracking_errors", "wrap_angle"]
 
 U_D, V_D, R_D, X_D0, Y_D0, PSI_D0 = range(6)
-N_PARAMS = 6
 
 
 @dataclass(frozen=True)
@@ -40,11 +39,6 @@ class TargetParams(Params):
     def to_array(self) -> np.ndarray:
         """The parameters in kernel layout (``U_D … PSI_D0``)."""
         return np.array([getattr(self, n) for n in self.field_names()], dtype=np.float64)
-
-    @property
-    def initial_state(self) -> np.ndarray:
-        """``η_d(0) = [x_d0, y_d0, psi_d0]``."""
-        return np.array([self.x_d0, self.y_d0, self.psi_d0])
 
 
 @kernel

@@ -20,7 +20,6 @@ __all__ = ["VesselParams", "PaperVessel", "rhs", "kinetic_energy", "damping_powe
 
 # layout of the parameter array used by the compiled kernels
 M11, M22, M33, DU, DU2, DU3, DV, DV2, DV3, DR, DR2, DR3 = range(12)
-N_PARAMS = 12
 
 _POS = dict(lo=0.0, lo_open=True)
 _NONNEG = dict(lo=0.0)

@@ -43,9 +43,12 @@ ROLES: dict[str, tuple[str, str]] = {
     "controller_init": ("controller", "init"),
     "controller_step": ("controller", "step"),
 }
+_SLOTS = tuple(dict.fromkeys(slot for slot, _ in ROLES.values()))
 _BLOCK = re.compile(r"# <components>\n.*?# </components>\n", re.S)
 _TEMPLATE = Path(__file__).with_name("loop.py")
 _loaded: dict[str, ModuleType] = {}
+#: the loop of each combination of component classes seen by this process
+_by_components: dict[tuple, ModuleType] = {}
 
 
 def bindings(scenario: Any) -> tuple[tuple[str, str, str], ...]:
@@ -100,7 +103,14 @@ def _write_once(path: Path, text: str) -> None:
 
 def loop_module(scenario: Any) -> ModuleType:
     """The compiled loop of the scenario's combination of components (imported once)."""
-    binds = bindings(scenario)
+    comps = tuple(scenario.component(slot) for slot in _SLOTS)
+    mod = _by_components.get(comps)
+    if mod is None:
+        mod = _by_components[comps] = _load(bindings(scenario))
+    return mod
+
+
+def _load(binds) -> ModuleType:
     key = _key(binds)
     mod = _loaded.get(key)
     if mod is None:

@@ -74,6 +74,8 @@ def available_memory() -> int:
 def check_record_fits(s: Scenario, rows: int, columns: int) -> None:
     """Refuse, up front, a record that would need more than half the available memory."""
     need = rows * columns * 8
+    if need < 2**23:  # 8 MiB: not worth asking the system
+        return
     have = available_memory()
     if need > have // 2:
         every = -(-need // (have // 2)) * s.simulation.log_every

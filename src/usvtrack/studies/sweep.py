@@ -45,10 +45,10 @@ STORE = "results.sqlite"
 class Store:
     """The SQLite results store of one study directory."""
 
-    def __init__(self, path: Path, study: Study) -> None:
+    def __init__(self, path: Path, study: Study, timeout: float = 60.0) -> None:
         self.path = path
         self.study = study
-        self.db = sqlite3.connect(path, timeout=60, isolation_level=None)
+        self.db = sqlite3.connect(path, timeout=timeout, isolation_level=None)
         self.db.execute("PRAGMA journal_mode=WAL")
         self.db.execute("PRAGMA synchronous=NORMAL")
         self.columns = study.columns
@@ -146,24 +146,26 @@ def _sql(v: Any) -> Any:
     return v
 
 
-def open_store(out: str | Path, study: Study | None = None, *, force_new: bool = False) -> Store:
+def open_store(out: str | Path, study: Study | None = None, *, force_new: bool = False,
+               timeout: float = 60.0) -> Store:
     """Open (or create) the store of ``out``.
 
     Without ``study`` the study is read back from the store. With it, an existing store must
     belong to the same study (same cases and values) unless ``force_new`` discards it.
+    ``timeout`` is how long to wait for a lock another process holds.
     """
     out = Path(out)
     path = out / STORE
     if study is None:
         if not path.exists():
             raise ConfigError("DIR", str(out), f"holds no study ({STORE} not found)")
-        with contextlib.closing(sqlite3.connect(path)) as db:
+        with contextlib.closing(sqlite3.connect(path, timeout=timeout)) as db:
             text = _meta(db, "study")
         if text is None:
             raise ConfigError("DIR", str(out), f"holds no study ({STORE} has no study recorded)")
         root = out / ".study-root"
         study = loads_study(text, root.read_text().strip() if root.exists() else out)
-        return Store(path, study)
+        return Store(path, study, timeout)
     out.mkdir(parents=True, exist_ok=True)
     if path.exists():
         store = Store(path, study)
