@@ -219,17 +219,29 @@ def _dispatch(args: argparse.Namespace) -> int:
             raise ConfigError("--controller", args.controller, "must be one of paper, robust")
         if args.seed < 0:
             raise ConfigError("--seed", args.seed, "must be an integer >= 0")
-        out = _check_out(args.out)
         base = f"{args.controller}-{args.base.split('-')[-1]}"
+        if base not in cfg.PRESETS:
+            raise ConfigError("--base", args.base, "must be one of I, II, III, IV")
+        if args.cases < 2:
+            raise ConfigError("--cases", args.cases, "must be an integer >= 2")
+        if args.dask is not None:
+            from .studies.sweep import check_dask
+
+            check_dask(args.dask)
+        out = _check_out(args.out)
         run_montecarlo(out, cases=args.cases, seed=args.seed, base=base,
                        workers=args.workers, dask=args.dask, progress=not args.no_progress)
         print(f"table: {out / 'montecarlo.md'}")
         return 0
     if args.cmd == "sweep":
-        from .studies.sweep import run_study
+        from .studies.study import load_study
+        from .studies.sweep import check_dask, run_study
 
+        study = load_study(args.study)  # every case valid before anything is created
+        if args.dask is not None:
+            check_dask(args.dask)
         out = _check_out(args.out)
-        res = run_study(args.study, out, workers=args.workers, dask=args.dask,
+        res = run_study(study, out, workers=args.workers, dask=args.dask,
                         chunk_size=args.chunk_size, keep_timeseries=args.keep_timeseries,
                         force_new=args.force_new, progress=not args.no_progress)
         print(f"{res['finished']}/{res['cases']} cases in {out / 'results.sqlite'} "
@@ -238,7 +250,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.cmd == "sweep-rerun":
         from .studies.sweep import rerun_case
 
-        dest = _check_out(args.out)
+        dest = _check_out(args.out, create=False)  # created once the case has run
         r = rerun_case(args.dir, args.case, dest, figures=not args.no_figures)
         print(f"{args.case}: {r.status} — {r.message}; outputs in {dest}")
         return 0 if r.ok else 1

@@ -246,29 +246,50 @@ class Scenario:
         """A copy with the field at dotted ``path`` set (``disturbance.k_d``,
         ``quantizer.u.delta``, ``vessel.model`` …), validated; selecting another component keeps
         the parameters the two share."""
+        return self.set_all([(path, value)])
+
+    def set_all(self, changes: list[tuple[str, Any]]) -> Scenario:
+        """:meth:`set` for several dotted paths at once (in order; each part built once)."""
+        s = self
+        grouped: dict[str, dict[str, Any]] = {}
+        for path, value in changes:
+            attr, key, select = s._locate(path, value)
+            if select is not None:  # another component: switch now, in order
+                s = s._with(grouped)
+                grouped = {}
+                old = getattr(s, attr)
+                keep = {k: v for k, v in old.to_dict().items()
+                        if k in select.params_class.field_names()}
+                s = s.replace(**{attr: select.params_class.from_dict(keep, _SLOT[attr].table)})
+            else:
+                grouped.setdefault(attr, {})[key] = value
+        return s._with(grouped)
+
+    def _with(self, grouped: dict[str, dict[str, Any]]) -> Scenario:
+        if not grouped:
+            return self
+        return self.replace(**{attr: getattr(self, attr).replace(**kv)
+                               for attr, kv in grouped.items()})
+
+    def _locate(self, path: str, value: Any) -> tuple[str, str, type[Component] | None]:
+        """``(attribute, key, component to switch to or None)`` of a dotted path."""
         table, _, key = path.rpartition(".")
         table = "reference" if table == "target" else table
         if table in _BY_TABLE:
             slot = _BY_TABLE[table]
-            old = getattr(self, slot.attr)
             if key == slot.registry.key:
-                comp = slot.registry.get(value, path)
-                keep = {k: v for k, v in old.to_dict().items()
-                        if k in comp.params_class.field_names()}
-                return self.replace(**{slot.attr: comp.params_class.from_dict(keep, table)})
-            sub, names = old, type(old).field_names()
-            what = f"{slot.registry.kind} {self.component_name(slot.attr)!r}"
+                return slot.attr, key, slot.registry.get(value, path)
+            attr, what = slot.attr, f"{slot.registry.kind} {self.component_name(slot.attr)!r}"
         elif table in _PLAIN:
-            sub = getattr(self, table)
-            names, what = type(sub).field_names(), table
-            slot = None
+            attr, what = table, table
         else:
             raise ConfigError(path, value, "must be a dotted config path such as "
                               "disturbance.k_d, initial.x or quantizer.u.delta")
+        names = type(getattr(self, attr)).field_names()
         if key not in names:
             raise ConfigError(path, value, f"unknown field of {what}; fields: {', '.join(names)}")
-        attr = slot.attr if slot else table
-        return self.replace(**{attr: sub.replace(**{key: value})})
+        return attr, key, None
+
 
 
 _PLAIN_CLASSES: dict[str, type[Params]] = {"initial": InitialState,

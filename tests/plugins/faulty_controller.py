@@ -33,3 +33,22 @@ class DieOnce(PaperLaw):
                 os.close(fd)
                 os._exit(17)
         return super().kernel_params(params, scenario)
+
+
+@dataclass(frozen=True)
+class RaisesParams(PaperControllerParams):
+    """The paper's gains."""
+
+
+class Raises(PaperLaw):
+    """The paper's law, except that a case with k1 > 0.04 raises when it is built in a worker
+    (after the study was validated): an error the worker must record, not die of."""
+
+    name = "raises"
+    params_class = RaisesParams
+
+    @classmethod
+    def kernel_params(cls, params, scenario):
+        if params.k1 > 0.04:
+            raise RuntimeError(f"refusing k1 = {params.k1}")
+        return super().kernel_params(params, scenario)

@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-__all__ = ["ConfigError", "Params", "param"]
+__all__ = ["ConfigError", "Params", "param", "show"]
 
 
 class ConfigError(ValueError):
@@ -36,7 +36,24 @@ class ConfigError(ValueError):
         self.path = path
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{path} = {value!r}: {allowed}")
+        super().__init__(f"{path} = {show(value)}: {allowed}")
+
+    def __reduce__(self):  # crosses process boundaries (worker pools, Dask) intact
+        return type(self), (self.path, self.value, self.allowed)
+
+    def __eq__(self, other: object) -> bool:
+        return (type(other) is type(self)
+                and (self.path, self.value, self.allowed) == (other.path, other.value,
+                                                              other.allowed))
+
+    __hash__ = Exception.__hash__
+
+
+def show(value: Any) -> str:
+    """A value as the user wrote it: TOML spelling for booleans, ``repr`` otherwise."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
 
 
 def param(

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-__all__ = ["Status", "Detail", "OK", "PP_VIOLATED", "SINGULAR", "DIVERGED", "D_NONE", "D_RN",
+__all__ = ["Status", "Detail", "OK", "PP_VIOLATED", "SINGULAR", "DIVERGED", "ERROR", "D_NONE",
+           "D_RN",
            "D_TAU", "D_STATE", "D_BOUND", "D_EST", "D_COMPONENT"]
 
 
@@ -20,6 +21,7 @@ class Status(IntEnum):
     PP_VIOLATED = 1
     SINGULAR = 2
     DIVERGED = 3
+    ERROR = 4
 
     @property
     def label(self) -> str:
@@ -38,6 +40,8 @@ _STATUS_MESSAGES = {
     Status.SINGULAR: "a control law met a division by (nearly) zero",
     Status.DIVERGED: "a state, estimate or command became non-finite or exceeded the "
                      "divergence bound",
+    Status.ERROR: "a study's case raised an error before or while running (its message "
+                  "records it); no run status exists",
 }
 
 
@@ -66,7 +70,7 @@ _DETAIL_MESSAGES = {
     Detail.EST: "a filter state or adaptive estimate became non-finite",
 }
 
-OK, PP_VIOLATED, SINGULAR, DIVERGED = (int(s) for s in Status)
+OK, PP_VIOLATED, SINGULAR, DIVERGED, ERROR = (int(s) for s in Status)
 D_NONE, D_RN, D_TAU, D_STATE, D_BOUND, D_EST = (int(d) for d in Detail)
 #: first code of a component's own failure details
 D_COMPONENT = 16

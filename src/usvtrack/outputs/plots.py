@@ -274,43 +274,90 @@ def save_overview(results: Sequence[Result], out: str | Path, prefix: str = "") 
 # ----------------------------------------------------------------------------------------------
 # studies (consume the cases table of a sweep store)
 # ----------------------------------------------------------------------------------------------
-def plot_study_metric(df, metric: str):
-    """Histogram and empirical CDF of one metric over a study's cases (finite values)."""
-    y = np.asarray(df[metric], dtype=float)
-    y = y[np.isfinite(y)]
+#: colours of run statuses in study figures (ok first)
+STATUS_COLORS = {"ok": "tab:blue", "pp_violated": "tab:orange", "singular": "tab:purple",
+                 "diverged": "tab:red", "error": "black"}
+
+
+def _statuses(df) -> list[str]:
+    seen = list(dict.fromkeys(df["status"]))
+    return [s for s in STATUS_COLORS if s in seen] + [s for s in seen if s not in STATUS_COLORS]
+
+
+def _axis_label(name: str, unit: str) -> str:
+    return f"{name} [{unit}]" if unit else name
+
+
+def plot_study_metric(df, metric: str, unit: str = "", bound: float | None = None):
+    """Histogram and empirical CDF of one metric over a study's cases (finite values), stacked
+    by status; ``bound`` draws a vertical line (R_n = 1)."""
+    y_all = np.asarray(df[metric], dtype=float)
+    fin = np.isfinite(y_all)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.6))
-    if y.size:
-        a1.hist(y, bins=min(60, max(10, int(np.sqrt(y.size)))), color="tab:blue", alpha=0.8)
-        ys = np.sort(y)
+    if fin.any():
+        bins = np.histogram_bin_edges(y_all[fin], bins=min(60, max(10, int(np.sqrt(fin.sum())))))
+        groups = [(s, y_all[fin & np.asarray(df["status"] == s)]) for s in _statuses(df)]
+        groups = [(s, y) for s, y in groups if y.size]
+        a1.hist([y for _, y in groups], bins=bins, stacked=True, alpha=0.85,
+                color=[STATUS_COLORS.get(s, "0.5") for s, _ in groups],
+                label=[f"{s} ({y.size})" for s, y in groups])
+        a1.legend(loc="best", fontsize=7)
+        ys = np.sort(y_all[fin])
         a2.plot(ys, np.arange(1, ys.size + 1) / ys.size, color="tab:blue")
-    a1.set_xlabel(metric)
+    if bound is not None:
+        for ax in (a1, a2):
+            ax.axvline(bound, color="k", ls="--", lw=1.0)
+    a1.set_xlabel(_axis_label(metric, unit))
     a1.set_ylabel("cases")
-    a2.set_xlabel(metric)
+    a2.set_xlabel(_axis_label(metric, unit))
     a2.set_ylabel("fraction of cases <= x")
-    a1.set_title(f"{metric}: {y.size} cases with a value")
+    a1.set_title(f"{metric}: {int(fin.sum())} of {len(df)} cases with a value", fontsize=10)
+    a2.set_title(f"{metric}: empirical CDF", fontsize=10)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.15, top=0.9, wspace=0.28)
     return fig
 
 
-def plot_study_scatter(df, metric: str, fields: Sequence[str]):
-    """``metric`` against each varied field; not-ok cases in red."""
+def plot_study_scatter(df, metric: str, fields: Sequence[str], unit: str = "",
+                       kinds: dict[str, str] | None = None, units: dict[str, str] | None = None,
+                       bound: float | None = None):
+    """``metric`` against each varied field, coloured by status. ``kinds[field]`` is
+    ``"number"`` (default), ``"log"`` (a log axis) or ``"category"`` (strings, booleans: a box
+    and a jittered strip per value)."""
+    kinds, units = kinds or {}, units or {}
     n = max(1, len(fields))
     cols = min(3, n)
     rows = -(-n // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.3 * rows), squeeze=False)
-    ok = np.asarray(df["status"] == "ok")
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
     y = np.asarray(df[metric], dtype=float)
+    status = np.asarray(df["status"])
+    rng = np.random.default_rng(0)
     for ax, f in zip(axes.ravel(), fields, strict=False):
-        x = np.asarray(df[f], dtype=float)
-        ax.scatter(x[ok], y[ok], s=6, color="tab:blue", alpha=0.6, label="ok")
-        if (~ok).any():
-            ax.scatter(x[~ok], y[~ok], s=10, color="tab:red", alpha=0.8, label="not ok")
-        ax.set_xlabel(f)
-        ax.set_ylabel(metric)
+        kind = kinds.get(f, "number")
+        if kind == "category":
+            cats = [str(c) for c in dict.fromkeys(df[f])]
+            xs = np.array([cats.index(str(v)) for v in df[f]], dtype=float)
+            data = [y[(xs == i) & np.isfinite(y)] for i in range(len(cats))]
+            ax.boxplot([d if d.size else [np.nan] for d in data], positions=range(len(cats)),
+                       widths=0.5, showfliers=False)
+            xs = xs + rng.uniform(-0.15, 0.15, xs.size)
+            ax.set_xticks(range(len(cats)), cats)
+        else:
+            xs = np.asarray(df[f], dtype=float)
+            if kind == "log":
+                ax.set_xscale("log")
+        for s in _statuses(df):
+            m = status == s
+            ax.scatter(xs[m], y[m], s=6 if s == "ok" else 10, alpha=0.6 if s == "ok" else 0.85,
+                       color=STATUS_COLORS.get(s, "0.5"), label=s)
+        if bound is not None:
+            ax.axhline(bound, color="k", ls="--", lw=1.0)
+        ax.set_xlabel(_axis_label(f, units.get(f, "")))
+        ax.set_ylabel(_axis_label(metric, unit))
+        ax.set_title(f"{metric} against {f}", fontsize=9)
         ax.legend(loc="best", fontsize=7)
     for ax in axes.ravel()[len(fields):]:
         ax.set_visible(False)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.95, wspace=0.3, hspace=0.4)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.93, wspace=0.3, hspace=0.5)
     return fig
 
 

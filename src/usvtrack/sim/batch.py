@@ -13,8 +13,13 @@ chunks of cases go to whichever worker is free and come back in input order.
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from itertools import islice
@@ -29,10 +34,36 @@ __all__ = ["simulate_batch", "iter_batch", "run_summary", "process_pool"]
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes started the package's way (see the module docstring)."""
+    """A pool of ``workers`` processes started the package's way (see the module docstring).
+
+    Workers end when the process that started them dies, however it dies (``kill -9``
+    included): none is left behind idle.
+    """
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
     return ProcessPoolExecutor(max_workers=workers,
-                               mp_context=multiprocessing.get_context(method))
+                               mp_context=multiprocessing.get_context(method),
+                               initializer=_die_with_parent, initargs=(os.getpid(),))
+
+
+def _die_with_parent(parent: int) -> None:
+    """In a worker: end when ``parent`` dies. Linux delivers SIGTERM on the parent's death
+    (``prctl(PR_SET_PDEATHSIG)``); elsewhere, and as a second line, a thread checks once a
+    second whether the worker has been handed to another parent."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):  # pragma: no cover - no prctl in this libc
+            pass
+    if os.getppid() != parent:  # it died before the line above took effect
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="usvtrack-parent-watch", daemon=True).start()
 
 
 def run_summary(config: Scenario) -> dict[str, Any]:

@@ -206,6 +206,8 @@ class Study:
     vary: tuple[Vary, ...]
     text: str = field(repr=False, default="")
     root: str = field(repr=False, default=".")  # directory a relative base path is read from
+    #: the base scenario as resolved from ``study.base``, before ``[set]``
+    source_base: Scenario | None = field(repr=False, default=None)
 
     @property
     def grid_axes(self) -> list[Vary]:
@@ -258,29 +260,93 @@ class Study:
         shape = self.grid_shape
         gi = np.unravel_index(g, shape) if shape else ()
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(k,)))
-        s = self.base
-        values: dict[str, Any] = {}
         grid_pos = dict(zip((v.index for v in self.grid_axes), gi, strict=True))
-        for v in self.vary:
-            if v.is_grid:
-                val = v.grid()[int(grid_pos[v.index])]
-            else:
-                val = v.draw(rng)
-            if v.kind == "polar":
-                d, b, h = val
-                x_d0, y_d0, _ = s.eta_d0
-                x = x_d0 + d * math.cos(b)
-                y = y_d0 + d * math.sin(b)
-                psi = math.atan2(y_d0 - y, x_d0 - x) + h
-                s = s.replace(initial=s.initial.replace(x=x, y=y, psi=psi))
-                values.update({"polar.distance": d, "polar.bearing": b, "polar.heading": h,
-                               "initial.x": x, "initial.y": y, "initial.psi": psi})
-            else:
-                s = set_field(s, v.field, val, f"{v.where} ({v.field})")
-                values[v.field] = val
+        drawn = [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw(rng)
+                 for v in self.vary]
+        s, values = self._scenario(drawn, self.case_id(k))
         s = s.replace(name=f"{self.name}/{self.case_id(k)}",
                       description=f"case {self.case_id(k)} of study {self.name}")
         return s, values, f"{self.seed}/{k}"
+
+    def _changes(self, v: Vary, val: Any) -> tuple[list[tuple[str, Any]], dict[str, Any]]:
+        """The dotted-path changes and stored values of one entry's drawn value."""
+        if v.kind != "polar":
+            return [(v.field, val)], {v.field: val}
+        d, b, h = val
+        x_d0, y_d0, _ = self.base.eta_d0
+        x = x_d0 + d * math.cos(b)
+        y = y_d0 + d * math.sin(b)
+        psi = math.atan2(y_d0 - y, x_d0 - x) + h
+        return ([("initial.x", x), ("initial.y", y), ("initial.psi", psi)],
+                {"polar.distance": d, "polar.bearing": b, "polar.heading": h,
+                 "initial.x": x, "initial.y": y, "initial.psi": psi})
+
+    def _scenario(self, drawn: list[Any], label: str) -> tuple[Scenario, dict[str, Any]]:
+        """The base with every entry's drawn value applied; an invalid value is reported
+        against the case ``label``, the entry that drew it and the value drawn."""
+        changes: list[tuple[str, Any]] = []
+        values: dict[str, Any] = {}
+        for v, val in zip(self.vary, drawn, strict=True):
+            c, vals = self._changes(v, val)
+            changes += c
+            values.update(vals)
+        try:
+            return self.base.set_all(changes), values
+        except ConfigError:
+            pass
+        s = self.base  # find the entry to blame, one at a time
+        for v, val in zip(self.vary, drawn, strict=True):
+            try:
+                s = s.set_all(self._changes(v, val)[0])
+            except ConfigError as exc:
+                what = "polar" if v.kind == "polar" else v.field
+                shown = (dict(distance=val[0], bearing=val[1], heading=val[2])
+                         if v.kind == "polar" else val)
+                why = exc.allowed if exc.path == v.field else f"({exc.path}) {exc.allowed}"
+                raise ConfigError(f"{label} {v.where} ({what})", shown, why) from None
+        raise AssertionError("a combination failed that no single entry explains")  # noqa
+
+    def _extremes(self, v: Vary) -> list[Any] | None:
+        """The values at the edges of an entry's support (None: unbounded support)."""
+        a = v.arg
+        if v.is_grid:
+            return v.grid()
+        if v.kind == "choice":
+            return list(a)
+        if v.kind in ("uniform", "loguniform"):
+            return [float(a[0]), float(a[1])]
+        if v.kind == "normal":
+            return [float(a[0])] if a[1] == 0 else None
+        lo, hi = a["distance"]
+        return [(d, b, h) for d in (lo, hi) for b in a["bearing"] for h in a["heading"]]
+
+    def support_is_valid(self, max_corners: int = 4096) -> bool:
+        """True if every case is proven valid without drawing it: each entry's support is a
+        finite set or an interval, and the scenario is valid at every corner of the supports
+        (every combination of their extreme values). The package's cross-field rules —
+        b_inf <= b0, R_e(0) < b0, lambda_lo <= lambda_hat0 <= lambda_hi, T >= Ts — are monotone
+        or convex in each field, so they hold inside the box if they hold at its corners."""
+        ext = [self._extremes(v) for v in self.vary]
+        if any(e is None for e in ext):
+            return False
+        if math.prod(len(e) for e in ext) > max_corners:
+            return False
+        try:
+            for corner in itertools.product(*ext):
+                self._scenario(list(corner), "corner")
+        except ConfigError:
+            return False
+        return True
+
+    def validate(self, exhaustive_below: int = 20_000) -> None:
+        """Raise a ConfigError naming the first invalid case (its id, the entry, the value
+        drawn and what is allowed), unless every case is valid. Studies of fewer than
+        ``exhaustive_below`` cases, and larger ones whose supports cannot be proven valid
+        (:meth:`support_is_valid`), build every case."""
+        if self.n_cases >= exhaustive_below and self.support_is_valid():
+            return
+        for k in range(self.n_cases):
+            self.case(k)
 
 
 def _resolve_base(base: Any, root: Path) -> Scenario:
@@ -297,12 +363,21 @@ def _resolve_base(base: Any, root: Path) -> Scenario:
     return load_config(p)
 
 
-def loads_study(text: str, root: Path | str = ".") -> Study:
-    """Parse and validate a study from TOML text (``root`` resolves a relative base path)."""
+def loads_study(text: str, root: Path | str = ".", base: Scenario | None = None,
+                validate: bool = True) -> Study:
+    """Parse and validate a study from TOML text.
+
+    ``root`` resolves a relative base path; ``base`` replaces the scenario ``study.base``
+    names (a store's own copy, so that a study can be rebuilt with its base file edited or
+    gone). ``validate`` checks every case (:meth:`Study.validate`).
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("(study)", "<toml>", f"is not valid TOML: {exc}") from None
+    if "study" not in data and {"scenario", "vessel", "controller", "simulation"} & set(data):
+        raise ConfigError("(study)", "<scenario file>", "is a scenario, not a study: a study "
+                          "has [study] (with base = the scenario), [set] and [[vary]] tables")
     for key in data:
         if key not in ("study", "set", "vary"):
             raise ConfigError(key, data[key], "unknown section; allowed: study, set, vary")
@@ -324,7 +399,8 @@ def loads_study(text: str, root: Path | str = ".") -> Study:
         raise ConfigError("study.replicates", reps, "must be an integer >= 1")
     if "base" not in meta:
         raise ConfigError("study.base", None, "is required: a preset name or a scenario file")
-    base = _resolve_base(meta["base"], Path(root))
+    source = base if base is not None else _resolve_base(meta["base"], Path(root))
+    base = source
     fixed = data.get("set", {})
     if not isinstance(fixed, dict):
         raise ConfigError("set", fixed, "must be a table of dotted paths = values")
@@ -338,14 +414,17 @@ def loads_study(text: str, root: Path | str = ".") -> Study:
     dup = {c for c in cols if cols.count(c) > 1}
     if dup:
         raise ConfigError("vary", sorted(dup)[0], "is varied twice")
-    study = Study(name, base, seed, reps, vary, text, str(Path(root).resolve()))
+    study = Study(name, base, seed, reps, vary, text, str(Path(root).resolve()), source)
     if study.n_cases > 10_000_000:
         raise ConfigError("vary", study.n_cases, "a study may hold at most 10,000,000 cases")
-    study.case(0)  # every path and value is valid for the first case
-    for v in study.grid_axes:  # and every grid value
-        for val in v.grid():
-            if v.kind != "polar":
+    for v in study.vary:  # every path exists and every grid value is valid on its own
+        for val in (v.grid() if v.is_grid else [] if v.kind == "polar" else [None]):
+            if val is not None:
                 set_field(base, v.field, val, f"{v.where} ({v.field})")
+            else:
+                base._locate(v.field, None if v.kind != "choice" else v.arg[0])
+    if validate:
+        study.validate()
     return study
 
 

@@ -27,6 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from .. import __version__
+from ..config import dumps, loads
+from ..core.jit import source_hash
 from ..core.params import ConfigError
 from ..sim.batch import process_pool, run_summary
 from .study import Study, load_study, loads_study
@@ -35,7 +38,10 @@ __all__ = ["run_study", "open_store", "Store", "rerun_case", "export", "METRICS"
 
 METRICS = ("status", "message", "t_end", "samples", "max_R_n", "rms_R_e_last_50s", "final_R_e",
            "transmissions_u", "transmissions_r", "transmissions_per_s_u",
-           "transmissions_per_s_r", "failure")
+           "transmissions_per_s_r", "effort_u", "effort_r", "saturated_s_u", "saturated_s_r",
+           "failure")
+_SQL_TYPES = {"status": "TEXT", "message": "TEXT", "failure": "TEXT", "samples": "INTEGER",
+              "transmissions_u": "INTEGER", "transmissions_r": "INTEGER"}
 STORE = "results.sqlite"
 
 
@@ -64,14 +70,14 @@ class Store:
         cols = (cols + ", ") if cols else ""
         with self.transaction():
             self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            metrics = ", ".join(f"{m} {_SQL_TYPES.get(m, 'REAL')}" for m in METRICS)
             self.db.execute(f"""
                 CREATE TABLE IF NOT EXISTS cases (
                 case_id TEXT PRIMARY KEY, idx INTEGER UNIQUE, seed TEXT, {cols}
-                status TEXT, message TEXT, t_end REAL, samples INTEGER, max_R_n REAL,
-                rms_R_e_last_50s REAL, final_R_e REAL, transmissions_u INTEGER,
-                transmissions_r INTEGER, transmissions_per_s_u REAL, transmissions_per_s_r REAL,
-                failure TEXT, wall_s REAL)""")
+                {metrics}, wall_s REAL)""")
             for k, v in (("digest", self.study.digest), ("study", self.study.text),
+                         ("base", base_text(self.study)), ("version", __version__),
+                         ("source_hash", source_hash()),
                          ("name", self.study.name), ("n_cases", str(self.study.n_cases)),
                          ("columns", json.dumps(list(self.columns)))):
                 self.db.execute("INSERT OR IGNORE INTO meta VALUES (?, ?)", (k, v))
@@ -146,6 +152,17 @@ def _sql(v: Any) -> Any:
     return v
 
 
+def base_text(study: Study) -> str:
+    """The study's resolved base scenario (before ``[set]``) as TOML, as the store keeps it."""
+    return dumps(study.source_base if study.source_base is not None else study.base)
+
+
+def _discard(out: Path) -> None:
+    for p in out.glob(STORE + "*"):
+        p.unlink()
+    shutil.rmtree(out / "timeseries", ignore_errors=True)
+
+
 def open_store(out: str | Path, study: Study | None = None, *, force_new: bool = False,
                timeout: float = 60.0) -> Store:
     """Open (or create) the store of ``out``.
@@ -161,25 +178,37 @@ def open_store(out: str | Path, study: Study | None = None, *, force_new: bool =
             raise ConfigError("DIR", str(out), f"holds no study ({STORE} not found)")
         with contextlib.closing(sqlite3.connect(path, timeout=timeout)) as db:
             text = _meta(db, "study")
+            base = _meta(db, "base")
         if text is None:
             raise ConfigError("DIR", str(out), f"holds no study ({STORE} has no study recorded)")
         root = out / ".study-root"
-        study = loads_study(text, root.read_text().strip() if root.exists() else out)
+        root = root.read_text().strip() if root.exists() else out
+        # the store's own copy of the base: the study's file may have been edited or removed
+        study = loads_study(text, root, base=loads(base) if base else None, validate=False)
         return Store(path, study, timeout)
     out.mkdir(parents=True, exist_ok=True)
     if path.exists():
         store = Store(path, study)
         digest = store.meta("digest")
+        made_by = (store.meta("version"), store.meta("source_hash"))
+        if digest is not None and made_by != (__version__, source_hash()):
+            store.close()
+            if not force_new:
+                raise ConfigError("STUDY", study.name, f"was stored in {out} by usvtrack "
+                                  f"{made_by[0] or '0.1'} (kernel sources {made_by[1] or '?'}); "
+                                  f"this is {__version__} ({source_hash()}): results of two "
+                                  "code versions must not mix; use another --out, or "
+                                  "--force-new to discard the stored results")
+            digest = None
+            _discard(out)
         if digest is not None and digest != study.digest:
             store.close()
             if not force_new:
                 raise ConfigError("STUDY", study.name, f"differs from the study already in "
                                   f"{out} (its cases or values changed); use another --out, "
                                   "or --force-new to discard the stored results")
-            for p in out.glob(STORE + "*"):
-                p.unlink()
-            shutil.rmtree(out / "timeseries", ignore_errors=True)
-        else:
+            _discard(out)
+        elif digest is not None:
             store.create()
             return store
     store = Store(path, study)
@@ -191,34 +220,43 @@ def open_store(out: str | Path, study: Study | None = None, *, force_new: bool =
 # running cases (in any process)
 # ----------------------------------------------------------------------------------------------
 @functools.lru_cache(maxsize=4)
-def _study_from(text: str, root: str) -> Study:
-    return loads_study(text, root)
+def _study_from(text: str, root: str, base: str) -> Study:
+    return loads_study(text, root, base=loads(base), validate=False)
 
 
-def run_cases(text: str, root: str, indices: list[int], keep_dir: str | None = None
-              ) -> list[dict[str, Any]]:
-    """Run cases of the study given by its text; returns their store rows.
+def run_cases(text: str, root: str, base: str, indices: list[int],
+              keep_dir: str | None = None) -> list[dict[str, Any]]:
+    """Run cases of the study given by its text and its base scenario's TOML; returns their
+    store rows. A case that raises is recorded with status ``error`` and the error as its
+    message: it never breaks the pool.
 
     Runs in worker processes (local pool or Dask); the study is parsed once per process.
     """
-    from ..sim.simulate import simulate
-
-    study = _study_from(text, root)
+    study = _study_from(text, root, base)
     rows = []
     for k in indices:
-        cfg, values, seed = study.case(k)
         t0 = time.perf_counter()
-        if keep_dir:
-            r = simulate(cfg)
-            summary = r.summary
-            np.savez_compressed(Path(keep_dir) / f"{study.case_id(k)}.npz",
-                                **{n: r[n] for n in r.names})
-        else:
-            summary = run_summary(cfg)
-        row = {"case_id": study.case_id(k), "idx": k, "seed": seed, **values,
-               **{m: summary[m] for m in METRICS}, "wall_s": time.perf_counter() - t0}
-        rows.append(row)
+        cid = study.case_id(k)
+        try:
+            cfg, values, seed = study.case(k)
+            summary = _run_one(cfg, keep_dir, cid)
+        except Exception as exc:  # recorded, never lost, never fatal to the pool
+            values, seed = {}, f"{study.seed}/{k}"
+            summary = {m: None for m in METRICS}
+            summary.update(status="error", message=f"{type(exc).__name__}: {exc}")
+        rows.append({"case_id": cid, "idx": k, "seed": seed, **values,
+                     **{m: summary[m] for m in METRICS}, "wall_s": time.perf_counter() - t0})
     return rows
+
+
+def _run_one(cfg, keep_dir: str | None, case_id: str) -> dict[str, Any]:
+    if not keep_dir:
+        return run_summary(cfg)
+    from ..sim.simulate import simulate
+
+    r = simulate(cfg)
+    np.savez_compressed(Path(keep_dir) / f"{case_id}.npz", **{n: r[n] for n in r.names})
+    return r.summary
 
 
 def _chunks(todo: list[int], size: int) -> Iterator[list[int]]:
@@ -315,20 +353,21 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
             if prog:
                 prog.update(rows)
 
+        job = (study.text, root, base_text(study))
         if dask:
-            _run_dask(dask, study.text, root, chunks, keep_dir, sink)
+            _run_dask(dask, job, chunks, keep_dir, sink)
         else:
-            _run_local(n_workers, study.text, root, chunks, keep_dir, sink)
+            _run_local(n_workers, job, chunks, keep_dir, sink)
         finished = len(store.finished())
         return {"cases": study.n_cases, "finished": finished, "ran": finished - len(done),
                 "remaining": study.n_cases - finished}
 
 
-def _run_local(workers: int, text: str, root: str, chunks: list[list[int]],
+def _run_local(workers: int, job: tuple[str, str, str], chunks: list[list[int]],
                keep_dir: str | None, sink: Callable) -> None:
     if workers == 1 or len(chunks) <= 1:
         for c in chunks:
-            sink(run_cases(text, root, c, keep_dir))
+            sink(run_cases(*job, c, keep_dir))
         return
     from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -339,7 +378,7 @@ def _run_local(workers: int, text: str, root: str, chunks: list[list[int]],
         try:
             with process_pool(workers) as pool:
                 it = iter(enumerate(left))
-                pending = {pool.submit(run_cases, text, root, c, keep_dir): i
+                pending = {pool.submit(run_cases, *job, c, keep_dir): i
                            for i, c in _take(it, 2 * workers)}
                 while pending:
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -348,7 +387,7 @@ def _run_local(workers: int, text: str, root: str, chunks: list[list[int]],
                         sink(f.result())
                         written.add(i)
                         for j, c in _take(it, 1):
-                            pending[pool.submit(run_cases, text, root, c, keep_dir)] = j
+                            pending[pool.submit(run_cases, *job, c, keep_dir)] = j
             return
         except BrokenProcessPool:
             if attempt == 3:
@@ -362,6 +401,11 @@ def _take(it: Iterator, n: int) -> Iterable:
             yield next(it)
         except StopIteration:
             return
+
+
+def check_dask(address: str) -> None:
+    """Raise a ConfigError for a malformed ``--dask`` address (nothing is contacted)."""
+    _dask_spec(address)
 
 
 def _dask_spec(address: str) -> int:
@@ -379,7 +423,7 @@ def _dask_spec(address: str) -> int:
     raise ConfigError("--dask", address, "must be tcp://HOST:PORT or local:N")
 
 
-def _run_dask(address: str, text: str, root: str, chunks: list[list[int]],
+def _run_dask(address: str, job: tuple[str, str, str], chunks: list[list[int]],
               keep_dir: str | None, sink: Callable) -> None:
     try:
         from dask.distributed import Client, LocalCluster, as_completed
@@ -394,7 +438,7 @@ def _run_dask(address: str, text: str, root: str, chunks: list[list[int]],
     else:
         client = Client(address, timeout="30s")
     try:
-        futures = [client.submit(run_cases, text, root, c, keep_dir, pure=False, retries=3)
+        futures = [client.submit(run_cases, *job, c, keep_dir, pure=False, retries=3)
                    for c in chunks]
         for f in as_completed(futures):
             sink(f.result())
@@ -439,11 +483,44 @@ def export(out: str | Path, fmt: str = "parquet", dest: str | Path | None = None
 
 REPORT_METRICS = ("max_R_n", "rms_R_e_last_50s", "transmissions_per_s_u",
                   "transmissions_per_s_r", "t_end")
+METRIC_UNITS = {"max_R_n": "-", "rms_R_e_last_50s": "m", "transmissions_per_s_u": "1/s",
+                "transmissions_per_s_r": "1/s", "t_end": "s", "final_R_e": "m",
+                "effort_u": "", "effort_r": "", "saturated_s_u": "s", "saturated_s_r": "s"}
 
 
-def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int = 10) -> Path:
+def _field_kinds(study: Study, df) -> dict[str, str]:
+    """``number``, ``log`` (log-distributed draws or grids) or ``category`` (strings,
+    booleans) for every stored column of the study's varied values."""
+    out = {}
+    for v in study.vary:
+        for c in v.columns():
+            values = v.arg if v.kind in ("values", "choice") else []
+            if any(isinstance(x, (str, bool)) for x in values):
+                out[c] = "category"
+            elif v.kind in ("loguniform", "logspace"):
+                out[c] = "log"
+            else:
+                out[c] = "number"
+    return out
+
+
+def _field_unit(study: Study, column: str) -> str:
+    table, _, key = column.rpartition(".")
+    if table == "polar":
+        return {"distance": "m", "bearing": "rad", "heading": "rad"}[key]
+    try:
+        attr = study.base._locate(column, None)[0]
+        return type(getattr(study.base, attr)).field_meta(key)["unit"]
+    except (ConfigError, KeyError):
+        return ""
+
+
+def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int = 10,
+           worst_by: str = "max_R_n") -> Path:
     """Figures and ``report.md`` of a study: distributions, scatter plots against every varied
-    field, success rate by status, and the worst cases with the command that reruns each."""
+    field (categories for strings and booleans, log axes for log-distributed fields), outcome
+    by status and by category, and the worst cases by ``worst_by`` (worst first) with the
+    command that reruns each."""
     import matplotlib.pyplot as plt
 
     from ..outputs.plots import plot_study_metric, plot_study_scatter
@@ -456,6 +533,8 @@ def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int 
     figdir = out / "report"
     figdir.mkdir(exist_ok=True)
     fields = [c for c in study.columns if c in df.columns]
+    kinds = _field_kinds(study, df)
+    units = {f: _field_unit(study, f) for f in fields}
     L = [f"# Study {study.name}", "",
          f"{len(df)} of {study.n_cases} cases finished (seed {study.seed}, "
          f"{study.replicates} replicate(s) per grid point); base scenario "
@@ -464,6 +543,12 @@ def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int 
     counts = df["status"].value_counts() if len(df) else {}
     for status, n in (counts.items() if len(df) else []):
         L.append(f"| {status} | {n} | {100 * n / len(df):.1f} % |")
+    for f in (f for f in fields if kinds.get(f) == "category"):
+        table = df.groupby([df[f].astype(str), "status"]).size().unstack(fill_value=0)
+        L += ["", f"### By {f}", "", "| " + " | ".join([f, *table.columns]) + " |",
+              "|" + "---|" * (len(table.columns) + 1)]
+        L += ["| " + " | ".join([str(idx), *(str(int(x)) for x in row)]) + " |"
+              for idx, row in table.iterrows()]
     L += ["", "## Metrics", "", "| metric | min | median | p95 | max |", "|---|---|---|---|---|"]
     for m in metrics:
         y = np.asarray(df[m], dtype=float)
@@ -475,23 +560,41 @@ def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int 
             L.append(f"| {m} | — | — | — | — |")
     L.append("")
     for m in metrics:
-        for name, fn in ((f"dist_{m}.png", lambda m=m: plot_study_metric(df, m)),
-                         (f"scatter_{m}.png", lambda m=m: plot_study_scatter(df, m, fields))):
-            if name.startswith("scatter") and not fields:
-                continue
+        unit = METRIC_UNITS.get(m, "")
+        bound = 1.0 if m == "max_R_n" else None
+        figs = [(f"dist_{m}.png", lambda m=m, u=unit, b=bound: plot_study_metric(df, m, u, b))]
+        if fields:
+            figs.append((f"scatter_{m}.png", lambda m=m, u=unit, b=bound: plot_study_scatter(
+                df, m, fields, u, kinds, units, b)))
+        for name, fn in figs:
             fig = fn()
             fig.savefig(figdir / name)
             plt.close(fig)
             L.append(f"![{name}](report/{name})")
-    L += ["", "## Worst cases", "",
-          "Every case that did not end `ok`, then the highest max R_n (at most "
-          f"{worst} of each).", "", "| case | status | max R_n | t_end | rerun |",
-          "|---|---|---|---|---|"]
-    bad = df[df["status"] != "ok"].head(worst)
-    top = df[df["status"] == "ok"].sort_values("max_R_n", ascending=False).head(worst)
-    for _, r in list(bad.iterrows()) + list(top.iterrows()):
-        L.append(f"| {r['case_id']} | {r['status']} | {r['max_R_n']:.4f} | {r['t_end']:.3f} | "
-                 f"`usvtrack sweep rerun {out} {r['case_id']} --out {r['case_id']}` |")
+    L += _worst(df, out, worst, worst_by)
     path = out / "report.md"
     path.write_text("\n".join(L) + "\n", encoding="utf-8")
     return path
+
+
+def _worst(df, out: Path, worst: int, by: str) -> list[str]:
+    """The worst-cases table: every case that did not end ok (worst ``by`` first, at most
+    ``worst``), then the ok cases with the highest ``by``."""
+    L = ["", "## Worst cases", "",
+         f"The cases that did not end `ok`, then the `ok` ones, each by {by}, worst first (at "
+         f"most {worst} of each).", "", f"| case | status | {by} | t_end | rerun |",
+         "|---|---|---|---|---|"]
+    order = {"ascending": False, "na_position": "last"}
+    bad = df[df["status"] != "ok"].sort_values(by, **order).head(worst)
+    top = df[df["status"] == "ok"].sort_values(by, **order).head(worst)
+    for _, r in list(bad.iterrows()) + list(top.iterrows()):
+        L.append(f"| {r['case_id']} | {r['status']} | {_num(r[by])} | {_num(r['t_end'])} | "
+                 f"`usvtrack sweep rerun {out} {r['case_id']} --out {r['case_id']}` |")
+    return L
+
+
+def _num(v: Any) -> str:
+    try:
+        return "—" if v is None or not math.isfinite(float(v)) else f"{float(v):.4g}"
+    except (TypeError, ValueError):
+        return str(v)
