@@ -81,12 +81,18 @@ def test_large_studies_are_proven_valid_from_their_supports(monkeypatch):
                         lambda self, k: calls.append(k) or orig(self, k))
     s = loads_study(text)
     assert s.n_cases == 1_000_000 and s.support_is_valid() and not calls
-    # a support that cannot be proven (a normal draw of a bounded field) is checked case by case
+    # a support that cannot be proven (a normal draw of a bounded field): the drawn values are
+    # checked without building the cases, and only an invalid draw makes it build them
     unproven = loads_study(NORMAL_KD.replace("[0.01, 0.02]", "[0.05, 0.001]"), validate=False)
-    assert not unproven.support_is_valid()
+    assert not unproven.support_is_valid() and unproven.draws_are_valid()
     calls.clear()
     unproven.validate(exhaustive_below=1)
-    assert calls == list(range(unproven.n_cases))
+    assert calls == []
+    invalid = loads_study(NORMAL_KD, validate=False)
+    assert not invalid.draws_are_valid()
+    with pytest.raises(ConfigError, match=r"^c000003 vary\[0\]"):
+        invalid.validate(exhaustive_below=1)
+    assert calls == [0, 1, 2, 3]
 
 
 def _project_exceptions() -> list[type]:

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from ..config import PRESETS, Scenario, dumps, load_config, preset
-from ..core.params import ConfigError
+from ..core.params import ConfigError, check_number
 
 __all__ = ["Study", "load_study", "set_field", "GRID_KINDS", "RANDOM_KINDS"]
 
@@ -256,17 +256,20 @@ class Study:
         """Case ``k``: its scenario, its varied values by column, and its seed label."""
         if not 0 <= k < self.n_cases:
             raise ConfigError("case", k, f"must be in 0 … {self.n_cases - 1}")
+        s, values = self._scenario(self.draws(k), self.case_id(k))
+        s = s.replace(name=f"{self.name}/{self.case_id(k)}",
+                      description=f"case {self.case_id(k)} of study {self.name}")
+        return s, values, f"{self.seed}/{k}"
+
+    def draws(self, k: int) -> list[Any]:
+        """Case ``k``'s value of every entry (grid position or draw from its own seed)."""
         g, _rep = divmod(k, self.replicates)
         shape = self.grid_shape
         gi = np.unravel_index(g, shape) if shape else ()
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(k,)))
         grid_pos = dict(zip((v.index for v in self.grid_axes), gi, strict=True))
-        drawn = [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw(rng)
-                 for v in self.vary]
-        s, values = self._scenario(drawn, self.case_id(k))
-        s = s.replace(name=f"{self.name}/{self.case_id(k)}",
-                      description=f"case {self.case_id(k)} of study {self.name}")
-        return s, values, f"{self.seed}/{k}"
+        return [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw(rng)
+                for v in self.vary]
 
     def _changes(self, v: Vary, val: Any) -> tuple[list[tuple[str, Any]], dict[str, Any]]:
         """The dotted-path changes and stored values of one entry's drawn value."""
@@ -320,15 +323,7 @@ class Study:
         lo, hi = a["distance"]
         return [(d, b, h) for d in (lo, hi) for b in a["bearing"] for h in a["heading"]]
 
-    def support_is_valid(self, max_corners: int = 4096) -> bool:
-        """True if every case is proven valid without drawing it: each entry's support is a
-        finite set or an interval, and the scenario is valid at every corner of the supports
-        (every combination of their extreme values). The package's cross-field rules —
-        b_inf <= b0, R_e(0) < b0, lambda_lo <= lambda_hat0 <= lambda_hi, T >= Ts — are monotone
-        or convex in each field, so they hold inside the box if they hold at its corners."""
-        ext = [self._extremes(v) for v in self.vary]
-        if any(e is None for e in ext):
-            return False
+    def _corners_valid(self, ext: list[list[Any]], max_corners: int) -> bool:
         if math.prod(len(e) for e in ext) > max_corners:
             return False
         try:
@@ -338,12 +333,52 @@ class Study:
             return False
         return True
 
+    def support_is_valid(self, max_corners: int = 4096) -> bool:
+        """True if every case is proven valid without drawing it: each entry's support is a
+        finite set or an interval, and the scenario is valid at every corner of the supports
+        (every combination of their extreme values). The package's cross-field rules —
+        b_inf <= b0, R_e(0) < b0, lambda_lo <= lambda_hat0 <= lambda_hi, T >= Ts — are monotone
+        or convex in each field, so they hold inside the box if they hold at its corners."""
+        ext = [self._extremes(v) for v in self.vary]
+        if any(e is None for e in ext):
+            return False
+        return self._corners_valid(ext, max_corners)
+
+    def draws_are_valid(self, max_corners: int = 4096) -> bool:
+        """True if every case is valid judged from its drawn values alone: each value within
+        its field's range (checked value by value, without building the case), and the
+        scenario valid at every corner of the values drawn (the rules' monotonicity, as in
+        :meth:`support_is_valid`)."""
+        columns = list(zip(*(self.draws(k) for k in range(self.n_cases)), strict=True))
+        ext = []
+        for v, col in zip(self.vary, columns, strict=True):
+            if v.kind == "polar":
+                d = [c[0] for c in col]
+                a = v.arg
+                ext.append([(x, b, h) for x in (min(d), max(d)) for b in a["bearing"]
+                            for h in a["heading"]])
+                continue
+            if v.kind == "choice" or v.is_grid or not all(isinstance(x, float) for x in col):
+                ext.append(list(dict.fromkeys(col)))
+                continue
+            attr, key, _ = self.base._locate(v.field, col[0])
+            meta = type(getattr(self.base, attr)).field_meta(key)
+            try:
+                for x in col:
+                    check_number(v.field, x, meta)
+            except ConfigError:
+                return False
+            ext.append([min(col), max(col)])
+        return self._corners_valid(ext, max_corners)
+
     def validate(self, exhaustive_below: int = 20_000) -> None:
         """Raise a ConfigError naming the first invalid case (its id, the entry, the value
         drawn and what is allowed), unless every case is valid. Studies of fewer than
         ``exhaustive_below`` cases, and larger ones whose supports cannot be proven valid
-        (:meth:`support_is_valid`), build every case."""
-        if self.n_cases >= exhaustive_below and self.support_is_valid():
+        (:meth:`support_is_valid`) nor from their draws (:meth:`draws_are_valid`), build every
+        case: the message then names the first invalid one exactly."""
+        if self.n_cases >= exhaustive_below and (self.support_is_valid()
+                                                  or self.draws_are_valid()):
             return
         for k in range(self.n_cases):
             self.case(k)
