@@ -8,6 +8,7 @@ import json
 import subprocess
 import sys
 
+import pandas as pd
 import pytest
 
 REQUIRED = ("t, x, y, psi, u, v, r, x_d, y_d, psi_d, R_e, b1, psi_e, u_e, r_e, tau_u, tau_r, "
@@ -32,7 +33,7 @@ def test_config_then_run(tmp_path):
     cfg = tmp_path / "my.toml"
     cfg.write_text(_shorten(p.stdout, 3.0))
     out = tmp_path / "out"
-    r = cli("run", cfg, "--out", out, "--log-every", "10")
+    r = cli("run", cfg, "--out", out, "--log-every", "10", "--format", "csv")
     assert r.returncode == 0, r.stderr
     assert "ok" in r.stdout
     with open(out / "timeseries.csv") as f:
@@ -94,8 +95,7 @@ def test_failed_run_keeps_outputs(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "diverged" and s["t_end"] < 200
     assert s["failure"]["t"] == s["t_end"]
-    with open(out / "timeseries.csv") as f:
-        n = sum(1 for _ in f) - 1
+    n = len(pd.read_parquet(out / "timeseries.parquet"))
     assert n == (s["samples"] - 1) // 100 + 1
 
 

@@ -129,7 +129,7 @@ def test_run_store_and_rerun(tmp_path):
     r = subprocess.run([sys.executable, "-m", "usvtrack", "sweep", "rerun", str(out), "c000007",
                         "--out", str(d2), "--no-figures"], capture_output=True, text=True)
     assert r.returncode in (0, 1), r.stderr
-    assert (d2 / "timeseries.csv").exists()
+    assert (d2 / "timeseries.parquet").exists()
     assert usvtrack.load_config(d2 / "config.toml") == study.case(7)[0]
 
 

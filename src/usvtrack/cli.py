@@ -1,21 +1,28 @@
 """usvtrack: simulate and evaluate trajectory tracking of underactuated USVs.
 
 Exit status: 0 success; 1 a run finished with a non-``ok`` status (its outputs are written);
-2 bad input (one line on stderr naming the field, the value and what is allowed).
+2 bad input (one line on stderr naming the field, the value and what is allowed); 130 and 143
+interrupted by SIGINT (Ctrl-C) and SIGTERM (one line saying what was kept).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
+from .core.files import atomic_dir, check_out
 from .core.params import ConfigError
 
 __all__ = ["main"]
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *a, **kw) -> None:
+        kw.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(*a, **kw)
+
     def error(self, message: str) -> None:  # one line, exit 2
         self.exit(2, f"usvtrack: error: {message} (see 'usvtrack {self._sub} --help')\n")
 
@@ -32,34 +39,57 @@ def _positive_int(text: str) -> int:
     return n
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="usvtrack", description=__doc__.split("\n")[0])
-    from . import __version__
+def _positive_float(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}") from None
+    if not x > 0:
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {x:g}")
+    return x
 
+
+_OVERWRITE = "replace a non-empty --out (removed only once the new outputs are complete)"
+_DASK = "tcp://HOST:PORT of a Dask scheduler, or local:N for a LocalCluster of N workers"
+_DASK_TIMEOUT = "seconds to wait for the Dask scheduler before giving up"
+
+
+def _parser() -> argparse.ArgumentParser:
+    from . import __version__
+    from .config import PRESETS
+    from .studies.compare import VARIANTS
+
+    p = _Parser(prog="usvtrack", description=__doc__.split("\n")[0])
     p.add_argument("--version", action="version", version=f"usvtrack {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True, parser_class=_Parser)
 
     c = sub.add_parser("config", help="print a complete, commented scenario file for a preset")
     c._sub = "config"
-    c.add_argument("preset", help="paper-I, paper-II, paper-III or paper-IV")
+    c.add_argument("preset", help="one of: " + ", ".join(PRESETS))
     c.add_argument("--quantizer", default="hlq", choices=("hlq", "log", "none"),
-                   help="quantizer of both channels (default: hlq, the paper's)")
+                   help="quantizer of both channels (hlq is the paper's)")
 
     r = sub.add_parser("run", help="run one scenario file (or preset) and write its outputs")
     r._sub = "run"
     r.add_argument("config", help="scenario TOML file, or a preset name")
-    r.add_argument("--out", required=True, help="output directory")
+    r.add_argument("--out", required=True, help="output directory (absent or empty)")
     r.add_argument("--log-every", type=_positive_int, default=None, metavar="N",
-                   help="record every N-th control sample (default: simulation.log_every)")
+                   help="record every N-th control sample (None: simulation.log_every); "
+                   "metrics use every sample")
+    r.add_argument("--format", default="parquet", choices=("parquet", "csv"),
+                   help="file of the record: timeseries.parquet (compact, exact) or "
+                   "timeseries.csv (exact text, about 2.5 times larger)")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    r.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
 
     pp = sub.add_parser("paper", help="run the paper's four scenarios and write report.md")
     pp._sub = "paper"
-    pp.add_argument("--out", required=True, help="output directory")
+    pp.add_argument("--out", required=True, help="output directory (absent or empty)")
     pp.add_argument("--csv-every", type=_positive_int, default=10, metavar="N",
-                    help="keep every N-th sample in each timeseries.csv (default 10; metrics "
-                    "and figures use every sample)")
+                    help="keep every N-th sample in each timeseries.csv (metrics and figures "
+                    "use every sample)")
     pp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    pp.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
 
     ls = sub.add_parser("presets", help="list the built-in presets")
     ls._sub = "presets"
@@ -72,41 +102,50 @@ def _parser() -> argparse.ArgumentParser:
                         "variants: overlay figures and a table")
     cp._sub = "compare"
     cp.add_argument("scenario", help="scenario TOML file or preset name")
-    cp.add_argument("--out", required=True, help="output directory")
-    cp.add_argument("--variants", default=None,
-                    help="comma-separated (default all): paper, no-ppc, known-quantizer, "
-                    "static-log, no-quantizer")
-    cp.add_argument("--no-figures", action="store_true")
+    cp.add_argument("--out", required=True, help="output directory (absent or empty)")
+    cp.add_argument("--variants", default=",".join(VARIANTS),
+                    help="comma-separated, of: " + "; ".join(f"{k} ({v[0]})"
+                                                             for k, v in VARIANTS.items()))
+    cp.add_argument("--no-figures", action="store_true", help="skip the overlay figures")
+    cp.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
 
     mc = sub.add_parser("montecarlo", help="the robustness Monte Carlo (two halves): table, "
                         "failures as scenario files, histograms")
     mc._sub = "montecarlo"
-    mc.add_argument("--controller", default="paper",
-                    help="controller to test: paper or robust (the base preset's scenario "
-                    "under that controller)")
-    mc.add_argument("--base", default="I", help="base scenario I, II, III or IV (default I)")
-    mc.add_argument("--cases", type=_positive_int, default=1000, metavar="N")
-    mc.add_argument("--seed", type=int, default=20261213)
-    mc.add_argument("--out", required=True)
-    mc.add_argument("--workers", type=_positive_int, default=None, metavar="N")
-    mc.add_argument("--dask", default=None, metavar="ADDR")
-    mc.add_argument("--no-progress", action="store_true")
+    mc.add_argument("--controller", default="paper", choices=("paper", "robust"),
+                    help="controller to test, on the base preset's scenario")
+    mc.add_argument("--base", default="I", help="base scenario: I, II, III or IV")
+    mc.add_argument("--cases", type=_positive_int, default=1000, metavar="N",
+                    help="cases in all (half in each half), at least 2")
+    mc.add_argument("--seed", type=int, default=20261213, help="study seed, an integer >= 0")
+    mc.add_argument("--out", required=True, help="output directory")
+    mc.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                    help="local worker processes (None: all CPUs)")
+    mc.add_argument("--dask", default=None, metavar="ADDR", help=_DASK)
+    mc.add_argument("--dask-timeout", type=_positive_float, default=10.0, metavar="S",
+                    help=_DASK_TIMEOUT)
+    mc.add_argument("--no-progress", action="store_true", help="no progress output")
 
     sw = sub.add_parser("sweep", help="run or resume a study (see also: sweep rerun | export | "
-                        "report)")
+                        "report)", epilog="Also: 'usvtrack sweep rerun DIR CASE --out D' (full "
+                        "outputs of one stored case), 'usvtrack sweep export DIR' (cases as "
+                        "parquet or csv), 'usvtrack sweep report DIR' (report.md and figures); "
+                        "each has its own --help.")
     sw._sub = "sweep"
     sw.add_argument("study", help="study TOML file")
-    sw.add_argument("--out", required=True, help="study directory (results.sqlite)")
+    sw.add_argument("--out", required=True, help="study directory (results.sqlite); absent, "
+                    "empty, or holding this same study (which is then resumed)")
     sw.add_argument("--workers", type=_positive_int, default=None, metavar="N",
-                    help="local worker processes (default: all CPUs)")
-    sw.add_argument("--dask", default=None, metavar="ADDR",
-                    help="tcp://HOST:PORT of a Dask scheduler, or local:N for a LocalCluster")
+                    help="local worker processes (None: all CPUs)")
+    sw.add_argument("--dask", default=None, metavar="ADDR", help=_DASK)
+    sw.add_argument("--dask-timeout", type=_positive_float, default=10.0, metavar="S",
+                    help=_DASK_TIMEOUT)
     sw.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
-                    help="cases per task")
+                    help="cases per task (None: about 4 tasks per worker, at most 64 cases)")
     sw.add_argument("--keep-timeseries", action="store_true",
                     help="also write every case's record to DIR/timeseries/<case>.npz")
     sw.add_argument("--force-new", action="store_true",
-                    help="discard results of a different study stored in DIR")
+                    help="discard results of a different study (or code version) stored in DIR")
     sw.add_argument("--no-progress", action="store_true", help="no progress output")
     return p
 
@@ -118,41 +157,58 @@ def _sweep_parser(verb: str) -> argparse.ArgumentParser:
     if verb == "rerun":
         p.add_argument("case", help="case id, e.g. c000042")
         p.add_argument("--out", required=True, help="output directory of the rerun")
-        p.add_argument("--no-figures", action="store_true")
+        p.add_argument("--format", default="parquet", choices=("parquet", "csv"),
+                       help="file of the record")
+        p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+        p.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     elif verb == "export":
-        p.add_argument("--format", default="parquet", choices=("parquet", "csv"))
-        p.add_argument("--to", default=None, help="file to write (default DIR/cases.FORMAT)")
+        p.add_argument("--format", default="parquet", choices=("parquet", "csv"),
+                       help="file format")
+        p.add_argument("--to", default=None, help="file to write (None: DIR/cases.FORMAT)")
     return p
 
 
-def _check_out(path: str, create: bool = True) -> Path:
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", path, "must be a directory (a file of that name exists)")
-    if not create:
-        return out
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError("--out", path, f"cannot be created: {exc.strerror}") from None
-    return out
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread like KeyboardInterrupt for SIGINT."""
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and other.args == self.args
+
+    __hash__ = BaseException.__hash__
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated()
+
+
+#: what an interrupt leaves behind, set by the command that is running
+_kept = ["nothing was written"]
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``usvtrack`` command; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if len(argv) >= 2 and argv[0] == "sweep" and argv[1] in ("rerun", "export", "report"):
-        args = _sweep_parser(argv[1]).parse_args(argv[2:])
-        args.cmd = f"sweep-{argv[1]}"
-    else:
-        args = _parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
+        if len(argv) >= 2 and argv[0] == "sweep" and argv[1] in ("rerun", "export", "report"):
+            args = _sweep_parser(argv[1]).parse_args(argv[2:])
+            args.cmd = f"sweep-{argv[1]}"
+        else:
+            args = _parser().parse_args(argv)
         return _dispatch(args)
     except ConfigError as exc:
         print(f"usvtrack: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0
+    except KeyboardInterrupt:
+        print(f"usvtrack: interrupted (SIGINT); {_kept[0]}", file=sys.stderr)
+        return 130
+    except Terminated:
+        print(f"usvtrack: terminated (SIGTERM); {_kept[0]}", file=sys.stderr)
+        return 143
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _dispatch(args: argparse.Namespace) -> int:
@@ -177,82 +233,38 @@ def _dispatch(args: argparse.Namespace) -> int:
         sys.stdout.write(cfg.dumps(cfg.paper_scenario(args.preset, quantizer=args.quantizer)))
         return 0
     if args.cmd == "run":
-        scenario = cfg.load_config(args.config)
-        out = _check_out(args.out, create=False)  # created by save(), once the run exists
-        from .sim.simulate import simulate
-
-        result = simulate(scenario, log_every=args.log_every)
-        result.save(out)
-        if not args.no_figures:
-            from .outputs.plots import save_figures
-
-            save_figures(result, out)
-        s = result.summary
-        print(f"{scenario.name}: {s['status']} — {s['message']}")
-        rms = s["rms_R_e_last_50s"]
-        print(f"max R_n = {s['max_R_n']:.4f}, RMS R_e (last 50 s) = "
-              f"{'n/a' if rms is None else format(rms, '.4g')}, "
-              f"transmissions u/r = {s['transmissions_u']}/{s['transmissions_r']}; "
-              f"outputs in {out}")
-        return 0 if result.ok else 1
+        return _run(args, cfg)
     if args.cmd == "paper":
-        out = _check_out(args.out)
         from .outputs.report import run_paper
 
-        run_paper(out, csv_every=args.csv_every, figures=not args.no_figures)
+        check_out(args.out, args.overwrite)
+        with atomic_dir(args.out, args.overwrite) as tmp:
+            run_paper(tmp, csv_every=args.csv_every, figures=not args.no_figures,
+                      echo=lambda s: print(s.replace(str(tmp), args.out)))
         return 0
     if args.cmd == "compare":
-        from .studies.compare import VARIANTS, compare, variant
+        from .studies.compare import compare, variant
 
         scenario = cfg.load_config(args.scenario)
-        names = [n.strip() for n in args.variants.split(",")] if args.variants else list(VARIANTS)
+        names = [n.strip() for n in args.variants.split(",") if n.strip()]
         for n in names:
             variant(scenario, n)
-        out = _check_out(args.out)
-        compare(scenario, out, names, figures=not args.no_figures)
-        print(f"table: {out / 'compare.md'}")
+        check_out(args.out, args.overwrite)
+        with atomic_dir(args.out, args.overwrite) as tmp:
+            compare(scenario, tmp, names, figures=not args.no_figures)
+        print(f"table: {Path(args.out) / 'compare.md'}")
         return 0
     if args.cmd == "montecarlo":
-        from .studies.montecarlo import run_montecarlo
-
-        if args.controller not in ("paper", "robust"):
-            raise ConfigError("--controller", args.controller, "must be one of paper, robust")
-        if args.seed < 0:
-            raise ConfigError("--seed", args.seed, "must be an integer >= 0")
-        base = f"{args.controller}-{args.base.split('-')[-1]}"
-        if base not in cfg.PRESETS:
-            raise ConfigError("--base", args.base, "must be one of I, II, III, IV")
-        if args.cases < 2:
-            raise ConfigError("--cases", args.cases, "must be an integer >= 2")
-        if args.dask is not None:
-            from .studies.sweep import check_dask
-
-            check_dask(args.dask)
-        out = _check_out(args.out)
-        run_montecarlo(out, cases=args.cases, seed=args.seed, base=base,
-                       workers=args.workers, dask=args.dask, progress=not args.no_progress)
-        print(f"table: {out / 'montecarlo.md'}")
-        return 0
+        return _montecarlo(args, cfg)
     if args.cmd == "sweep":
-        from .studies.study import load_study
-        from .studies.sweep import check_dask, run_study
-
-        study = load_study(args.study)  # every case valid before anything is created
-        if args.dask is not None:
-            check_dask(args.dask)
-        out = _check_out(args.out)
-        res = run_study(study, out, workers=args.workers, dask=args.dask,
-                        chunk_size=args.chunk_size, keep_timeseries=args.keep_timeseries,
-                        force_new=args.force_new, progress=not args.no_progress)
-        print(f"{res['finished']}/{res['cases']} cases in {out / 'results.sqlite'} "
-              f"({res['ran']} run now)")
-        return 0
+        return _sweep(args)
     if args.cmd == "sweep-rerun":
         from .studies.sweep import rerun_case
 
-        dest = _check_out(args.out, create=False)  # created once the case has run
-        r = rerun_case(args.dir, args.case, dest, figures=not args.no_figures)
-        print(f"{args.case}: {r.status} — {r.message}; outputs in {dest}")
+        check_out(args.out, args.overwrite)
+        r = rerun_case(args.dir, args.case, args.out, figures=not args.no_figures,
+                       format=args.format, overwrite=args.overwrite)
+        print(f"{args.case}: {r.status} — {r.message}; outputs in {args.out}")
         return 0 if r.ok else 1
     if args.cmd == "sweep-export":
         from .studies.sweep import export
@@ -265,3 +277,73 @@ def _dispatch(args: argparse.Namespace) -> int:
         print(report(args.dir))
         return 0
     raise AssertionError(args.cmd)  # pragma: no cover
+
+
+def _run(args: argparse.Namespace, cfg) -> int:
+    scenario = cfg.load_config(args.config)
+    check_out(args.out, args.overwrite)  # before the run: a bad --out wastes no time
+    from .sim.simulate import simulate
+
+    result = simulate(scenario, log_every=args.log_every)
+    with atomic_dir(args.out, args.overwrite) as tmp:
+        result.write(tmp, format=args.format)
+        if not args.no_figures:
+            from .outputs.plots import save_figures
+
+            save_figures(result, tmp)
+    s = result.summary
+    print(f"{scenario.name}: {s['status']} — {s['message']}")
+    rms = s["rms_R_e_last_50s"]
+    print(f"max R_n = {s['max_R_n']:.4f}, RMS R_e (last 50 s) = "
+          f"{'n/a' if rms is None else format(rms, '.4g')}, "
+          f"transmissions u/r = {s['transmissions_u']}/{s['transmissions_r']}; "
+          f"outputs in {args.out}")
+    for w in s.get("warnings", []):
+        print(f"warning: {w}")
+    return 0 if result.ok else 1
+
+
+def _montecarlo(args: argparse.Namespace, cfg) -> int:
+    from .studies.montecarlo import run_montecarlo
+
+    if args.seed < 0:
+        raise ConfigError("--seed", args.seed, "must be an integer >= 0")
+    base = f"{args.controller}-{args.base.split('-')[-1]}"
+    if base not in cfg.PRESETS:
+        raise ConfigError("--base", args.base, "must be one of I, II, III, IV")
+    if args.cases < 2:
+        raise ConfigError("--cases", args.cases, "must be an integer >= 2")
+    if args.dask is not None:
+        from .studies.sweep import check_dask
+
+        check_dask(args.dask, args.dask_timeout)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError("--out", args.out, "must be a directory (a file of that name exists)")
+    _kept[0] = (f"the finished cases are kept in {out}/<half>/results.sqlite; the same "
+                "command starts the Monte Carlo again")
+    run_montecarlo(out, cases=args.cases, seed=args.seed, base=base, workers=args.workers,
+                   dask=args.dask, dask_timeout=args.dask_timeout,
+                   progress=not args.no_progress)
+    print(f"table: {out / 'montecarlo.md'}")
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from .studies.study import load_study
+    from .studies.sweep import STORE, check_dask, run_study, stored_digest
+
+    study = load_study(args.study)  # every case valid before anything is created
+    if args.dask is not None:
+        check_dask(args.dask, args.dask_timeout)
+    out = Path(args.out)
+    if stored_digest(out) is None:  # a directory holding a study is run_study's to judge
+        check_out(out, overwrite=args.force_new)
+    _kept[0] = (f"every finished chunk is kept in {out / STORE}; run the same command again to "
+                "resume")
+    res = run_study(study, out, workers=args.workers, dask=args.dask,
+                    dask_timeout=args.dask_timeout, chunk_size=args.chunk_size,
+                    keep_timeseries=args.keep_timeseries, force_new=args.force_new,
+                    progress=not args.no_progress)
+    print(f"{res['finished']}/{res['cases']} cases in {out / STORE} ({res['ran']} run now)")
+    return 0

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,6 +62,10 @@ class InitialState(Params):
     r: float = param(0.0, unit="rad/s", doc="initial yaw rate")
 
 
+#: the most control samples a run may have (T/Ts), documented and enforced from here
+MAX_SAMPLES = 50_000_000
+
+
 @dataclass(frozen=True)
 class SimulationParams(Params):
     """Sampled-data simulation (SPEC.md §9): controller at ``Ts``, zero-order hold, RK4 plant."""
@@ -68,7 +73,8 @@ class SimulationParams(Params):
     section = "simulation"
     Ts: float = param(0.001, lo=0.0, hi=1.0, lo_open=True, unit="s",
                       doc="control sample time = RK4 step")
-    T: float = param(200.0, lo=0.0, hi=1e6, lo_open=True, unit="s", doc="horizon")
+    T: float = param(200.0, lo=0.0, lo_open=True, unit="s",
+                     doc=f"horizon, at least Ts and at most {MAX_SAMPLES:.0e} samples (T/Ts)")
     log_every: int = param(1, lo=1, kind=int, doc="record every N-th control sample")
     divergence_bound: float = param(1e6, lo=0.0, lo_open=True,
                                     doc="a run is 'diverged' once |u|, |v|, |r| or |tau| exceed it")
@@ -76,9 +82,10 @@ class SimulationParams(Params):
     def validate(self) -> None:
         if self.T < self.Ts:
             raise ConfigError("simulation.T", self.T, f"must be >= simulation.Ts = {self.Ts:g}")
-        if self.n_steps > 50_000_000:
+        if self.n_steps > MAX_SAMPLES:
             raise ConfigError("simulation.T", self.T,
-                              f"T/Ts must be <= 5e7 samples (got {self.n_steps})")
+                              f"must be at most {MAX_SAMPLES:.0e} samples of Ts = {self.Ts:g} "
+                              f"(T <= {MAX_SAMPLES * self.Ts:g} s; got T/Ts = {self.n_steps})")
 
     @property
     def n_steps(self) -> int:
@@ -153,6 +160,22 @@ class Scenario:
                 "performance.b0", self.b1_0,
                 f"must be > R_e(0) = {self.R_e0:.6g} (initial distance to the target): "
                 "(15) needs b1(0) > R_e(0)")
+        self._unclaim_preset_name()
+
+    def _unclaim_preset_name(self) -> None:
+        """A scenario named after a preset but differing from it is renamed
+        ``<preset>-modified``, with a description that says what was changed."""
+        ref = _preset_dict(self.name)
+        if ref is None:
+            return
+        mine = self.to_dict()
+        del mine["scenario"]
+        changed = _changed_paths(ref, mine)
+        if changed:
+            shown = ", ".join(changed[:4]) + (f" and {len(changed) - 4} more"
+                                              if len(changed) > 4 else "")
+            object.__setattr__(self, "description", f"{self.name} with {shown} changed")
+            object.__setattr__(self, "name", f"{self.name}-modified")
 
     def component(self, attr: str) -> type[Component]:
         """The component in slot ``attr`` (``"vessel"``, ``"controller"``, ``"quantizer_u"`` …)."""
@@ -325,12 +348,12 @@ def _table(data: dict[str, Any], key: str, path: str | None = None) -> dict[str,
     return value
 
 
-def loads(text: str) -> Scenario:
-    """Parse and validate a scenario from TOML text."""
+def loads(text: str, source: str = "<toml>") -> Scenario:
+    """Parse and validate a scenario from TOML text (``source`` names it in errors)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("(file)", "<toml>", f"is not valid TOML: {exc}") from None
+        raise ConfigError("(file)", source, f"is not valid TOML: {exc}") from None
     return Scenario.from_dict(data)
 
 
@@ -352,7 +375,7 @@ def load_config(path: str | Path) -> Scenario:
                           + ", ".join(PRESETS) + ")") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError("(file)", str(path), f"cannot be read: {exc}") from None
-    return loads(text)
+    return loads(text, str(path))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -402,6 +425,41 @@ def paper_scenario(which: str, quantizer: str = "hlq", controller: str = "paper"
         quantizer_u=qcls(),
         quantizer_r=qcls(),
     )
+
+
+_PRESET_NAME = re.compile(r"^(paper|robust)-(I|II|III|IV)(?:-(log|none))?$")
+_preset_dicts: dict[str, dict[str, Any]] = {}
+_making_preset: list[bool] = [False]
+
+
+def _preset_dict(name: str) -> dict[str, Any] | None:
+    """The tables of the preset called ``name`` (``paper-II``, ``robust-I-log`` …), or None."""
+    m = _PRESET_NAME.match(name)
+    if m is None or _making_preset[0]:
+        return None
+    if name not in _preset_dicts:
+        _making_preset[0] = True
+        try:
+            d = paper_scenario(m.group(2), quantizer=m.group(3) or "hlq",
+                               controller=m.group(1)).to_dict()
+        finally:
+            _making_preset[0] = False
+        del d["scenario"]
+        _preset_dicts[name] = d
+    return _preset_dicts[name]
+
+
+def _changed_paths(a: dict[str, Any], b: dict[str, Any], prefix: str = "") -> list[str]:
+    """Dotted paths whose values differ between two nested dicts."""
+    out = []
+    for k in dict.fromkeys([*a, *b]):
+        x, y = a.get(k), b.get(k)
+        path = f"{prefix}{k}"
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += _changed_paths(x, y, path + ".")
+        elif x != y:
+            out.append(path)
+    return out
 
 
 PRESETS: tuple[str, ...] = (tuple(f"paper-{k}" for k in _PAPER)

@@ -26,7 +26,7 @@ class PerformanceParams(Params):
 
     section = "performance"
     b0: float = param(30.0, lo=0.0, lo_open=True, unit="m", doc="initial bound b1(0)")
-    b_inf: float = param(0.05, lo=0.0, lo_open=True, unit="m", doc="final bound b1(∞)")
+    b_inf: float = param(0.05, lo=0.0, lo_open=True, unit="m", doc="final bound b1(∞), <= b0")
     l: float = param(0.1, lo=0.0, unit="1/s", doc="decay rate of the bound")
 
     def validate(self) -> None:

@@ -130,7 +130,8 @@ class RobustControllerParams(PaperControllerParams):
     projection: float = param(1.0, lo=0.0, hi=1.0,
                               doc="1: (36), (59) by projection onto [lambda_lo, lambda_hi]")
     lambda_lo: float = param(1.0, lo=0.0, doc="lower projection bound of lambda_hat")
-    lambda_hi: float = param(2.0, lo=0.0, doc="upper projection bound of lambda_hat")
+    lambda_hi: float = param(2.0, lo=0.0, doc="upper projection bound of lambda_hat, >= "
+                             "lambda_lo (lambda_hat0 must lie between them)")
     estimate_max: float = param(0.0, lo=0.0,
                                 doc="> 0: also (34), (35), (57), (58) by projection onto "
                                 "[0, estimate_max] (0: the paper's leakage)")

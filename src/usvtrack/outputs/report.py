@@ -47,7 +47,7 @@ def _run_one(cfg: Scenario, out: Path, log_every: int, csv_every: int,
              figures: bool) -> RunRecord:
     """Simulate one run and write its outputs (executed in a worker process)."""
     r = simulate(cfg, log_every=log_every)
-    r.save(out, every=csv_every)
+    r.save(out, every=csv_every, format="csv")
     if figures:
         from .plots import save_figures
 

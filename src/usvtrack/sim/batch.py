@@ -56,6 +56,7 @@ def _die_with_parent(parent: int) -> None:
             pass
     if os.getppid() != parent:  # it died before the line above took effect
         os._exit(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
 
     def watch() -> None:
         while True:

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from ..core.files import atomic_dir
+from ..core.params import ConfigError
 from ..core.status import D_BOUND, D_EST, D_RN, D_STATE, D_TAU, Detail, Status
 from .layout import (
     I_DETAIL,
@@ -105,25 +107,39 @@ class Result:
         return pd.DataFrame(self._data, columns=list(self.names))
 
     # ------------------------------------------------------------------ files
-    def save(self, out: str | Path, *, every: int = 1) -> Path:
-        """Write ``timeseries.csv``, ``summary.json`` and the resolved ``config.toml``.
+    def save(self, out: str | Path, *, every: int = 1, format: str = "parquet",
+             overwrite: bool = False) -> Path:
+        """Write the record, ``summary.json`` and the resolved ``config.toml`` into ``out``,
+        whole or not at all (see :func:`usvtrack.core.files.atomic_dir`).
 
         Parameters
         ----------
         out : path
-            Directory (created if missing).
+            Directory; must be absent or empty unless ``overwrite`` (which replaces it).
         every : int
-            Keep every N-th recorded row in the CSV (the summary is not affected).
+            Keep every N-th recorded row in the file (the summary is not affected).
+        format : {"parquet", "csv"}
+            ``timeseries.parquet`` (compact, exact, the default) or ``timeseries.csv`` (exact
+            shortest round-trip text, about 2.5 times larger).
         """
+        with atomic_dir(out, overwrite) as tmp:
+            self.write(tmp, every=every, format=format)
+        return Path(out)
+
+    def write(self, out: Path, *, every: int = 1, format: str = "parquet") -> None:
+        """Write the files of :meth:`save` into an existing directory ``out``."""
         from ..config import dumps
 
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
+        if format not in ("parquet", "csv"):
+            raise ConfigError("--format", format, "must be parquet or csv")
         (out / "config.toml").write_text(dumps(self.config), encoding="utf-8")
-        write_csv(out / "timeseries.csv", self.names, self._data[::every])
+        data = self._data[::every]
+        if format == "csv":
+            write_csv(out / "timeseries.csv", self.names, data)
+        else:
+            write_parquet(out / "timeseries.parquet", self.names, data)
         (out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n",
                                           encoding="utf-8")
-        return out
 
 
 def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray,
@@ -149,13 +165,24 @@ def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray,
         failure=_failure(status, detail, t_end, sig, config))
 
 
+def _table(names: tuple[str, ...], data: np.ndarray):
+    import pyarrow as pa
+
+    return pa.table({n: np.ascontiguousarray(data[:, i]) for i, n in enumerate(names)})
+
+
+def write_parquet(path: Path, names: tuple[str, ...], data: np.ndarray) -> None:
+    """Parquet (zstd), one float64 column per signal: exact values, a third of the CSV's size."""
+    import pyarrow.parquet as pq
+
+    pq.write_table(_table(names, data), path, compression="zstd")
+
+
 def write_csv(path: Path, names: tuple[str, ...], data: np.ndarray) -> None:
     """CSV with a header row; every value written in its shortest round-trip form (exact)."""
-    import pyarrow as pa
     import pyarrow.csv as pacsv
 
-    table = pa.table({n: np.ascontiguousarray(data[:, i]) for i, n in enumerate(names)})
-    pacsv.write_csv(table, path, pacsv.WriteOptions(quoting_style="none"))
+    pacsv.write_csv(_table(names, data), path, pacsv.WriteOptions(quoting_style="none"))
 
 
 #: the signals a failure report shows, where the components have them

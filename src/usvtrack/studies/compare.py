@@ -95,7 +95,7 @@ def compare(base: Scenario, out: str | Path, names: Sequence[str] = tuple(VARIAN
     results: dict[str, Result] = {}
     for c in cfgs:
         r = simulate(c)
-        r.save(out / c.name, every=10)
+        r.save(out / c.name, every=10, format="csv")
         results[c.name] = r
         echo(f"{c.name:<16} {r.status:<12} max R_n = {r.summary['max_R_n']:.4f}")
     rows = [_row(n, r) for n, r in results.items()]

@@ -10,13 +10,13 @@ and |r| ≤ 0.2, k_d ∈ [0, 0.05], and for each channel δ ∈ [0.005, 0.2], τ
 from __future__ import annotations
 
 import math
-import shutil
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..config import PRESETS, dumps
+from ..core.files import atomic_dir, atomic_file
 from ..core.params import ConfigError
 from .study import loads_study
 
@@ -74,20 +74,29 @@ def _quantiles(x: np.ndarray) -> str:
 
 def run_montecarlo(out: str | Path, *, cases: int = 1000, seed: int = 20261213,
                    base: str = "paper-I", workers: int | None = None, dask: str | None = None,
-                   progress: bool = True, echo=print) -> dict[str, Any]:
+                   dask_timeout: float = 10.0, progress: bool = True,
+                   echo=print) -> dict[str, Any]:
     """Run both halves into ``out/<half>`` and write ``out/montecarlo.md``, the failures as
-    ready-to-run scenario files in ``out/failures/`` and each half's report and histograms."""
-    from .sweep import open_store, report, run_study
-
+    ready-to-run scenario files in ``out/failures/`` and each half's report and histograms.
+    The table and the failures appear whole or not at all."""
     if base not in PRESETS:
         raise ConfigError("--base", base, f"must be one of {', '.join(PRESETS)}")
     if cases < 2:
         raise ConfigError("--cases", cases, "must be an integer >= 2")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    fail_dir = out / "failures"
-    shutil.rmtree(fail_dir, ignore_errors=True)
-    fail_dir.mkdir()
+    with atomic_dir(out / "failures", overwrite=True) as fail_dir, \
+            atomic_file(out / "montecarlo.md") as md:
+        totals, text = _halves(out, fail_dir, cases, seed, base, workers, dask, dask_timeout,
+                               progress, echo)
+        md.write_text(text, encoding="utf-8")
+    return totals
+
+
+def _halves(out: Path, fail_dir: Path, cases: int, seed: int, base: str, workers, dask,
+            dask_timeout: float, progress: bool, echo) -> tuple[dict[str, int], str]:
+    from .sweep import open_store, report, run_study
+
     L = [f"# Monte Carlo, {cases} cases, base {base}, seed {seed}", "",
          "Steady-state RMS of R_e is over the last 50 s of the 200 s horizon; transmissions per "
          "second of each channel (an unquantized link sends 1000).", ""]
@@ -96,7 +105,8 @@ def run_montecarlo(out: str | Path, *, cases: int = 1000, seed: int = 20261213,
         text = study_text(half, cases, seed, base)
         study = loads_study(text)
         d = out / half
-        run_study(study, d, workers=workers, dask=dask, progress=progress, force_new=True)
+        run_study(study, d, workers=workers, dask=dask, dask_timeout=dask_timeout,
+                  progress=progress, force_new=True)
         report(d)
         with open_store(d) as store:
             df = store.frame()
@@ -124,5 +134,4 @@ def run_montecarlo(out: str | Path, *, cases: int = 1000, seed: int = 20261213,
           (f"{n_bad} failures, each as a ready-to-run scenario in `failures/` "
            "(`usvtrack run failures/NAME.toml --out DIR`)." if n_bad else
            "No failures: every case kept the bound with status ok.")]
-    (out / "montecarlo.md").write_text("\n".join(L) + "\n", encoding="utf-8")
-    return totals
+    return totals, "\n".join(L) + "\n"

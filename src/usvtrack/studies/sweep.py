@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import __version__
 from ..config import dumps, loads
+from ..core.files import atomic_dir, atomic_file, check_out
 from ..core.jit import source_hash
 from ..core.params import ConfigError
 from ..sim.batch import process_pool, run_summary
@@ -150,6 +151,15 @@ def _sql(v: Any) -> Any:
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
+
+
+def stored_digest(out: str | Path) -> str | None:
+    """The digest of the study stored in ``out`` (None if there is none)."""
+    path = Path(out) / STORE
+    if not path.is_file():
+        return None
+    with contextlib.closing(sqlite3.connect(path, timeout=60)) as db:
+        return _meta(db, "digest")
 
 
 def base_text(study: Study) -> str:
@@ -305,7 +315,8 @@ class Progress:
 def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None = None,
               dask: str | None = None, chunk_size: int | None = None,
               keep_timeseries: bool = False, force_new: bool = False, progress: bool = True,
-              max_chunks: int | None = None, stream=None) -> dict[str, Any]:
+              max_chunks: int | None = None, stream=None, dask_timeout: float = 10.0
+              ) -> dict[str, Any]:
     """Run (or resume) a study into ``out``; returns counts.
 
     Parameters
@@ -326,11 +337,13 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
         Discard an existing store of a different study.
     max_chunks : int, optional
         Stop after this many chunks (for tests and partial runs).
+    dask_timeout : float
+        Seconds to wait for a ``tcp://`` scheduler.
     """
     if not isinstance(study, Study):
         study = load_study(study)
     if dask is not None:
-        _dask_spec(dask)  # a bad address is an error before anything is created
+        check_dask(dask, dask_timeout)  # an error before anything is created
     root = study.root
     out = Path(out)
     with open_store(out, study, force_new=force_new) as store:
@@ -355,7 +368,7 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
 
         job = (study.text, root, base_text(study))
         if dask:
-            _run_dask(dask, job, chunks, keep_dir, sink)
+            _run_dask(dask, job, chunks, keep_dir, sink, dask_timeout)
         else:
             _run_local(n_workers, job, chunks, keep_dir, sink)
         finished = len(store.finished())
@@ -377,22 +390,33 @@ def _run_local(workers: int, job: tuple[str, str, str], chunks: list[list[int]],
         written: set[int] = set()
         try:
             with process_pool(workers) as pool:
-                it = iter(enumerate(left))
-                pending = {pool.submit(run_cases, *job, c, keep_dir): i
-                           for i, c in _take(it, 2 * workers)}
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for f in done:
-                        i = pending.pop(f)
-                        sink(f.result())
-                        written.add(i)
-                        for j, c in _take(it, 1):
-                            pending[pool.submit(run_cases, *job, c, keep_dir)] = j
+                try:
+                    it = iter(enumerate(left))
+                    pending = {pool.submit(run_cases, *job, c, keep_dir): i
+                               for i, c in _take(it, 2 * workers)}
+                    while pending:
+                        done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                        for f in done:
+                            i = pending.pop(f)
+                            sink(f.result())
+                            written.add(i)
+                            for j, c in _take(it, 1):
+                                pending[pool.submit(run_cases, *job, c, keep_dir)] = j
+                except BaseException as exc:
+                    if not isinstance(exc, Exception):  # Ctrl-C, SIGTERM: stop the workers
+                        _stop(pool)  # now, not after their chunks
+                    raise
             return
         except BrokenProcessPool:
             if attempt == 3:
                 raise
             left = [c for i, c in enumerate(left) if i not in written]
+
+
+def _stop(pool) -> None:
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _take(it: Iterator, n: int) -> Iterable:
@@ -403,9 +427,27 @@ def _take(it: Iterator, n: int) -> Iterable:
             return
 
 
-def check_dask(address: str) -> None:
-    """Raise a ConfigError for a malformed ``--dask`` address (nothing is contacted)."""
-    _dask_spec(address)
+def check_dask(address: str, timeout: float | None = None) -> None:
+    """Raise a ConfigError for a malformed ``--dask`` address, or (with ``timeout``) for a
+    ``tcp://`` scheduler that does not answer within ``timeout`` seconds."""
+    if _dask_spec(address) or timeout is None:
+        return
+    client = _connect(address, timeout)
+    client.close()
+
+
+def _connect(address: str, timeout: float):
+    """A Dask client of the scheduler at ``address``, or a one-line ConfigError."""
+    import logging
+
+    from dask.distributed import Client
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)  # one line, not screens
+    try:
+        return Client(address, timeout=f"{timeout}s")
+    except (OSError, TimeoutError) as exc:
+        raise ConfigError("--dask", address, f"no Dask scheduler answered within {timeout:g} s "
+                          f"(--dask-timeout): {type(exc).__name__}") from None
 
 
 def _dask_spec(address: str) -> int:
@@ -424,7 +466,9 @@ def _dask_spec(address: str) -> int:
 
 
 def _run_dask(address: str, job: tuple[str, str, str], chunks: list[list[int]],
-              keep_dir: str | None, sink: Callable) -> None:
+              keep_dir: str | None, sink: Callable, timeout: float = 10.0) -> None:
+    from concurrent.futures import CancelledError
+
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:  # pragma: no cover - dask is a declared dependency
@@ -436,12 +480,18 @@ def _run_dask(address: str, job: tuple[str, str, str], chunks: list[list[int]],
                                host="127.0.0.1", dashboard_address=None)
         client = Client(cluster)
     else:
-        client = Client(address, timeout="30s")
+        client = _connect(address, timeout)
     try:
         futures = [client.submit(run_cases, *job, c, keep_dir, pure=False, retries=3)
                    for c in chunks]
         for f in as_completed(futures):
-            sink(f.result())
+            try:
+                rows = f.result()
+            except (OSError, TimeoutError, CancelledError) as exc:
+                raise ConfigError("--dask", address, "the scheduler went away during the study "
+                                  f"({type(exc).__name__}); the finished cases are stored: run "
+                                  "the same command again to resume") from None
+            sink(rows)
     finally:
         client.close()
         if cluster is not None:
@@ -451,19 +501,23 @@ def _run_dask(address: str, job: tuple[str, str, str], chunks: list[list[int]],
 # ----------------------------------------------------------------------------------------------
 # after the run
 # ----------------------------------------------------------------------------------------------
-def rerun_case(out: str | Path, case_id: str, dest: str | Path, *, figures: bool = True):
-    """Rerun one stored case alone and write its full outputs into ``dest``."""
+def rerun_case(out: str | Path, case_id: str, dest: str | Path, *, figures: bool = True,
+               format: str = "parquet", overwrite: bool = False):
+    """Rerun one stored case alone and write its full outputs into ``dest`` (whole or not at
+    all)."""
     from ..sim.simulate import simulate
 
     with open_store(out) as store:
         k = store.study.case_index(case_id)
         cfg, _values, _seed = store.study.case(k)
+    check_out(dest, overwrite)
     r = simulate(cfg)
-    r.save(dest)
-    if figures:
-        from ..outputs.plots import save_figures
+    with atomic_dir(dest, overwrite) as tmp:
+        r.write(tmp, format=format)
+        if figures:
+            from ..outputs.plots import save_figures
 
-        save_figures(r, dest)
+            save_figures(r, tmp)
     return r
 
 
@@ -474,10 +528,11 @@ def export(out: str | Path, fmt: str = "parquet", dest: str | Path | None = None
     with open_store(out) as store:
         df = store.frame()
     path = Path(dest) if dest else Path(out) / f"cases.{fmt}"
-    if fmt == "parquet":
-        df.to_parquet(path, index=False)
-    else:
-        df.to_csv(path, index=False)
+    with atomic_file(path) as tmp:
+        if fmt == "parquet":
+            df.to_parquet(tmp, index=False)
+        else:
+            df.to_csv(tmp, index=False)
     return path
 
 
@@ -520,18 +575,26 @@ def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int 
     """Figures and ``report.md`` of a study: distributions, scatter plots against every varied
     field (categories for strings and booleans, log axes for log-distributed fields), outcome
     by status and by category, and the worst cases by ``worst_by`` (worst first) with the
-    command that reruns each."""
-    import matplotlib.pyplot as plt
-
-    from ..outputs.plots import plot_study_metric, plot_study_scatter
-
+    command that reruns each. ``DIR/report/`` and ``DIR/report.md`` appear whole or not at
+    all."""
     out = Path(out)
     with open_store(out) as store:
         df = store.frame()
         study = store.study
     metrics = [m for m in metrics if m in df.columns]
-    figdir = out / "report"
-    figdir.mkdir(exist_ok=True)
+    with atomic_dir(out / "report", overwrite=True) as figdir, \
+            atomic_file(out / "report.md") as md:
+        md.write_text(_report(df, study, out, figdir, metrics, worst, worst_by),
+                      encoding="utf-8")
+    return out / "report.md"
+
+
+def _report(df, study: Study, out: Path, figdir: Path, metrics: list[str], worst: int,
+            worst_by: str) -> str:
+    import matplotlib.pyplot as plt
+
+    from ..outputs.plots import plot_study_metric, plot_study_scatter
+
     fields = [c for c in study.columns if c in df.columns]
     kinds = _field_kinds(study, df)
     units = {f: _field_unit(study, f) for f in fields}
@@ -572,9 +635,7 @@ def report(out: str | Path, metrics: Iterable[str] = REPORT_METRICS, worst: int 
             plt.close(fig)
             L.append(f"![{name}](report/{name})")
     L += _worst(df, out, worst, worst_by)
-    path = out / "report.md"
-    path.write_text("\n".join(L) + "\n", encoding="utf-8")
-    return path
+    return "\n".join(L) + "\n"
 
 
 def _worst(df, out: Path, worst: int, by: str) -> list[str]:
