@@ -10,7 +10,7 @@ from __future__ import annotations
 from enum import IntEnum
 
 __all__ = ["Status", "Detail", "OK", "PP_VIOLATED", "SINGULAR", "DIVERGED", "ERROR", "D_NONE",
-           "D_RN",
+           "D_RN", "D_JUMP", "JUMP_RN", "JUMP_SPEED_FACTOR",
            "D_TAU", "D_STATE", "D_BOUND", "D_EST", "D_COMPONENT"]
 
 
@@ -54,6 +54,7 @@ class Detail(IntEnum):
     STATE = 4
     BOUND = 5
     EST = 6
+    JUMP = 7
 
     @property
     def message(self) -> str:
@@ -68,9 +69,14 @@ _DETAIL_MESSAGES = {
     Detail.STATE: "the plant state became non-finite",
     Detail.BOUND: "a velocity or command exceeded simulation.divergence_bound",
     Detail.EST: "a filter state or adaptive estimate became non-finite",
+    Detail.JUMP: "the state blew up: R_n jumped past 1 within one sample",
 }
 
 OK, PP_VIOLATED, SINGULAR, DIVERGED, ERROR = (int(s) for s in Status)
-D_NONE, D_RN, D_TAU, D_STATE, D_BOUND, D_EST = (int(d) for d in Detail)
+D_NONE, D_RN, D_TAU, D_STATE, D_BOUND, D_EST, D_JUMP = (int(d) for d in Detail)
+#: a bound crossing is a blow-up, not a crossing, when R_n rose by more than this in one sample
+#: while the speed exceeded JUMP_SPEED_FACTOR times the reference's (and at least 0.1 m/s)
+JUMP_RN = 0.25
+JUMP_SPEED_FACTOR = 10.0
 #: first code of a component's own failure details
 D_COMPONENT = 16

@@ -71,8 +71,8 @@ def run_summary(config: Scenario) -> dict[str, Any]:
     """Summary of one case without keeping its time series (one recorded row)."""
     args = kernel_args(config)
     args = args._replace(log_every=args.N + 1)  # record sample 0 only
-    _rec, info, last_sig, layout = run_kernel(config, args, rows=1)
-    return summary_from_kernel(config, info, last_sig, layout)
+    _rec, info, last_sig, layout, chat = run_kernel(config, args, rows=1)
+    return summary_from_kernel(config, info, last_sig, layout, chat)
 
 
 def _run_chunk(configs: list[Scenario], keep: bool, log_every: int | None) -> list[Any]:

@@ -14,7 +14,8 @@ from typing import Any
 
 from ..core.component import Controller, Disturbance, Reference, Vessel
 
-__all__ = ["Layout", "LOOP_SIGNALS", "COMMANDS", "SENT", "N_INFO", "RMS_WINDOW", "INFO_NAMES"]
+__all__ = ["Layout", "LOOP_SIGNALS", "COMMANDS", "SENT", "N_INFO", "RMS_WINDOW", "INFO_NAMES",
+           "N_WINDOWS", "N_CHATTER", "CHATTER_FIELDS"]
 
 #: signals every loop computes, whatever the controller
 LOOP_SIGNALS = ("R_e", "R_n", "b1")
@@ -28,10 +29,17 @@ REFERENCE_POSE = ("x_d", "y_d", "psi_d")
 # info vector returned by the kernel
 INFO_NAMES = ("status", "detail", "samples", "rows", "t_end", "max_R_n", "sumsq", "nwin",
               "transmissions_u", "transmissions_r", "final_R_e", "effort_u", "effort_r",
-              "saturated_u", "saturated_r")
+              "saturated_u", "saturated_r", "R_n_prev", "speed", "reference_speed")
 (I_STATUS, I_DETAIL, I_SAMPLES, I_ROWS, I_T_END, I_MAX_RN, I_SUMSQ, I_NWIN, I_TRANS_U,
- I_TRANS_R, I_FINAL_RE, I_EFFORT_U, I_EFFORT_R, I_SAT_U, I_SAT_R) = range(len(INFO_NAMES))
+ I_TRANS_R, I_FINAL_RE, I_EFFORT_U, I_EFFORT_R, I_SAT_U, I_SAT_R, I_RN_PREV, I_SPEED,
+ I_REF_SPEED) = range(len(INFO_NAMES))
 N_INFO = len(INFO_NAMES)
+#: the chatter accounts: per command channel (tau_u, tau_r) and per window of the run, the
+#: samples, the sign changes, the summed alternation amplitude |tau_k - tau_(k-1)|/2 at a sign
+#: change, the summed |tau| and the largest |tau| (see docs/metrics.md)
+N_WINDOWS = 20
+CHATTER_FIELDS = ("samples", "sign_changes", "alternation", "sum_abs", "max_abs")
+N_CHATTER = len(CHATTER_FIELDS)
 RMS_WINDOW = 50.0  # seconds: rms_R_e_last_50s is taken over the last 50 s of the horizon
 
 

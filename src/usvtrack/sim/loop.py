@@ -24,11 +24,14 @@ from usvtrack.core.jit import all_finite, kernel, store
 from usvtrack.core.status import (
     D_BOUND,
     D_EST,
+    D_JUMP,
     D_NONE,
     D_RN,
     D_STATE,
     D_TAU,
     DIVERGED,
+    JUMP_RN,
+    JUMP_SPEED_FACTOR,
     OK,
     PP_VIOLATED,
 )
@@ -44,15 +47,19 @@ from usvtrack.sim.layout import (
     I_FINAL_RE,
     I_MAX_RN,
     I_NWIN,
+    I_REF_SPEED,
+    I_RN_PREV,
     I_ROWS,
     I_SAMPLES,
     I_SAT_R,
     I_SAT_U,
+    I_SPEED,
     I_STATUS,
     I_SUMSQ,
     I_T_END,
     I_TRANS_R,
     I_TRANS_U,
+    N_WINDOWS,
 )
 
 # <components>
@@ -143,14 +150,12 @@ def _measure(t, xs, pr, pf):
 
 
 @kernel
-def _command_trouble(tau_u, tau_r, bound):
-    """``D_TAU`` for a non-finite command, ``D_BOUND`` for one beyond ``bound``, else
-    ``D_NONE``."""
-    if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
-        return D_TAU
-    if abs(tau_u) > bound or abs(tau_r) > bound:
-        return D_BOUND
-    return D_NONE
+def _blown_up(R_n, R_n_prev, eta_nu, ref):
+    """A bound crossing caused by a blow-up of the state: R_n rose by more than ``JUMP_RN`` in
+    one sample while the speed exceeded ``JUMP_SPEED_FACTOR`` times the reference's."""
+    speed = math.sqrt(eta_nu[3] * eta_nu[3] + eta_nu[4] * eta_nu[4])
+    U = math.sqrt(ref[3] * ref[3] + ref[4] * ref[4])
+    return R_n - R_n_prev > JUMP_RN and speed > JUMP_SPEED_FACTOR * max(U, 0.1)
 
 
 @kernel
@@ -168,10 +173,11 @@ def _state_trouble(xs, cs_next, bound):
 
 @kernel
 def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_win, bound,
-             stop_at_bound, rec, last_sig, info):
+             stop_at_bound, rec, last_sig, info, chat):
     """The closed loop over samples 0 … N. Fills ``rec`` (rows of the layout's columns, every
-    ``log_every``-th sample), ``last_sig[0]`` (the signals at the last sample reached) and
-    ``info`` (layout ``I_*``); returns the number of rows."""
+    ``log_every``-th sample), ``last_sig[0]`` (the signals at the last sample reached),
+    ``info`` (layout ``I_*``) and ``chat`` (the chatter accounts, ``[channel, window,
+    field]``); returns the number of rows."""
     xs = initial_state(eta_nu0, pr)
     ds = disturbance_init(pd)
     acs = actuator_init(pa)
@@ -194,6 +200,9 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_
     sat_u = 0
     sat_r = 0
     t_end = 0.0
+    R_n_prev = 0.0
+    tu_prev = 0.0
+    tr_prev = 0.0
     for k in range(N + 1):
         t = k * Ts
         t_end = t
@@ -205,20 +214,41 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_
                                                               pc)
         if R_n > max_rn:
             max_rn = R_n
+        if st == OK and stop_at_bound and not R_n < 1.0:
+            st = PP_VIOLATED
+            det = D_RN
+        if st == PP_VIOLATED and _blown_up(R_n, R_n_prev, eta_nu, ref):
+            st = DIVERGED  # the crossing is the consequence of a blow-up
+            det = D_JUMP
         if st != OK:
             status = st
             detail = det
             break
-        if stop_at_bound and not R_n < 1.0:
-            status = PP_VIOLATED
-            detail = D_RN
-            break
-        det = _command_trouble(tau_u, tau_r, bound)
-        if det != D_NONE:
+        if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
             status = DIVERGED
-            detail = det
+            detail = D_TAU
             break
+        if k > 0:  # chatter accounts of the commands (docs/metrics.md)
+            wi = (k * N_WINDOWS) // (N + 1)
+            for c in range(2):
+                cur = tau_u if c == 0 else tau_r
+                prev = tu_prev if c == 0 else tr_prev
+                a = abs(cur)
+                chat[c, wi, 0] += 1.0
+                chat[c, wi, 3] += a
+                if a > chat[c, wi, 4]:
+                    chat[c, wi, 4] = a
+                if cur * prev < 0.0:
+                    chat[c, wi, 1] += 1.0
+                    chat[c, wi, 2] += 0.5 * abs(cur - prev)
+        tu_prev = tau_u
+        tr_prev = tau_r
+        R_n_prev = R_n
         tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
+        if abs(tu) > bound or abs(tr) > bound:  # judged on the forces actually applied
+            status = DIVERGED
+            detail = D_BOUND
+            break
         sat_u += su
         sat_r += sr
         Qu, qs_u = quantizer_u_step(tu, qs_u, pqu)
@@ -279,4 +309,7 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_
     info[I_EFFORT_R] = effort_r
     info[I_SAT_U] = sat_u
     info[I_SAT_R] = sat_r
+    info[I_RN_PREV] = R_n_prev
+    info[I_SPEED] = math.sqrt(eta_nu[3] * eta_nu[3] + eta_nu[4] * eta_nu[4])
+    info[I_REF_SPEED] = math.sqrt(ref[3] * ref[3] + ref[4] * ref[4])
     return rows

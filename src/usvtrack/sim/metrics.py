@@ -6,7 +6,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["summarize", "required_surge_thrust", "failure_mechanism", "SUMMARY_KEYS"]
+__all__ = ["summarize", "required_surge_thrust", "failure_mechanism", "chatter_summary",
+           "SUMMARY_KEYS", "CHATTER_FRACTION", "CHATTER_GROWTH"]
 
 #: keys of every summary (and of ``summary.json``), in order
 SUMMARY_KEYS = ("scenario", "status", "message", "t_end", "samples", "max_R_n",
@@ -14,14 +15,21 @@ SUMMARY_KEYS = ("scenario", "status", "message", "t_end", "samples", "max_R_n",
                 "transmissions_per_s_u", "transmissions_per_s_r", "unquantized_per_s",
                 "effort_u", "effort_r", "saturated_s_u", "saturated_s_r",
                 "quantizer_u", "quantizer_r", "controller", "vessel", "reference",
-                "disturbance", "failure")
+                "disturbance", "chatter", "warnings", "failure")
+#: a command channel is chattering when, in the run's last window, it changes sign at more than
+#: this fraction of the samples ...
+CHATTER_FRACTION = 0.25
+#: ... with a mean alternation amplitude more than this many times that of its first window of
+#: sign changes (docs/metrics.md)
+CHATTER_GROWTH = 2.0
 
 
 def summarize(config: Any, *, status: str, message: str, t_end: float, samples: int,
               max_R_n: float, rms_R_e_last_50s: float | None, transmissions_u: int,
               transmissions_r: int, final_R_e: float | None, failure: dict | None,
               effort_u: float = 0.0, effort_r: float = 0.0, saturated_samples_u: int = 0,
-              saturated_samples_r: int = 0) -> dict[str, Any]:
+              saturated_samples_r: int = 0, chatter: dict | None = None,
+              warnings: list[str] | None = None) -> dict[str, Any]:
     """The summary of a run; every figure is over every control sample, not the record.
 
     ``rms_R_e_last_50s`` is the RMS of ``R_e`` over the samples of the last 50 s of the horizon
@@ -57,8 +65,49 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
         "vessel": config.component_name("vessel"),
         "reference": config.component_name("reference"),
         "disturbance": config.component_name("disturbance"),
+        "chatter": chatter,
+        "warnings": list(warnings or []),
         "failure": failure,
     }
+
+
+def chatter_summary(chat: np.ndarray, Ts: float, N: int) -> tuple[dict[str, Any], list[str]]:
+    """The ``chatter`` block of a summary and its warnings, from the loop's chatter accounts
+    ``chat[channel, window, (samples, sign_changes, alternation, sum_abs, max_abs)]``.
+
+    Per command: ``sign_change_fraction`` (samples at which the command has the opposite sign
+    of the previous sample's, over the run), ``sign_change_fraction_last`` (the same in the last
+    window reached), ``amplitude_growth`` (mean alternation amplitude ``|τ_k − τ_(k−1)|/2`` at
+    a sign change, last window over the first window with sign changes) and
+    ``peak_to_typical`` (largest ``|τ|`` over the mean ``|τ|``).
+    """
+    window = (N + 1) / chat.shape[1] * Ts
+    out: dict[str, Any] = {}
+    warnings: list[str] = []
+    for c, name in enumerate(("tau_u", "tau_r")):
+        n, sc, alt, sabs, mx = (chat[c, :, i] for i in range(5))
+        used = np.flatnonzero(n > 0)
+        if not used.size:
+            out[name] = None
+            continue
+        last = used[-1]
+        amp = np.divide(alt, sc, out=np.zeros_like(alt), where=sc > 0)
+        switching = np.flatnonzero(sc > 0)
+        growth = (float(amp[last] / amp[switching[0]])
+                  if switching.size and sc[last] > 0 and amp[switching[0]] > 0 else None)
+        typical = sabs.sum() / n.sum()
+        block = {"sign_change_fraction": float(sc.sum() / n.sum()),
+                 "sign_change_fraction_last": float(sc[last] / n[last]),
+                 "amplitude_growth": growth,
+                 "peak_to_typical": float(mx.max() / typical) if typical > 0 else None}
+        out[name] = block
+        if block["sign_change_fraction_last"] > CHATTER_FRACTION and growth is not None \
+                and growth > CHATTER_GROWTH:
+            warnings.append(
+                f"chattering: {name} changes sign at {100 * block['sign_change_fraction_last']:.0f}"
+                f" % of the samples of the last {window:.3g} s window, alternating with "
+                f"{growth:.3g} times the amplitude of its first window of sign changes")
+    return out, warnings
 
 
 def target_bearing_ahead(result: Any) -> np.ndarray:

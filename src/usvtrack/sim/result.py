@@ -11,7 +11,7 @@ import numpy as np
 
 from ..core.files import atomic_dir
 from ..core.params import ConfigError
-from ..core.status import D_BOUND, D_EST, D_RN, D_STATE, D_TAU, Detail, Status
+from ..core.status import D_BOUND, D_EST, D_JUMP, D_RN, D_STATE, D_TAU, Detail, Status
 from .layout import (
     I_DETAIL,
     I_EFFORT_R,
@@ -19,9 +19,12 @@ from .layout import (
     I_FINAL_RE,
     I_MAX_RN,
     I_NWIN,
+    I_REF_SPEED,
+    I_RN_PREV,
     I_SAMPLES,
     I_SAT_R,
     I_SAT_U,
+    I_SPEED,
     I_STATUS,
     I_SUMSQ,
     I_T_END,
@@ -29,7 +32,7 @@ from .layout import (
     I_TRANS_U,
     Layout,
 )
-from .metrics import summarize
+from .metrics import chatter_summary, summarize
 
 __all__ = ["Result"]
 
@@ -64,9 +67,10 @@ class Result:
         self.summary = summary
 
     @classmethod
-    def from_kernel(cls, config, rec, layout: Layout, info, last_sig) -> Result:
-        """Assemble a result from the kernel's record, info vector and last signals."""
-        summary = summary_from_kernel(config, info, last_sig, layout)
+    def from_kernel(cls, config, rec, layout: Layout, info, last_sig, chat=None) -> Result:
+        """Assemble a result from the kernel's record, info vector, last signals and chatter
+        accounts."""
+        summary = summary_from_kernel(config, info, last_sig, layout, chat)
         return cls(config, rec, layout.columns, summary["status"], summary["message"], summary)
 
     # ------------------------------------------------------------------ access
@@ -143,15 +147,19 @@ class Result:
 
 
 def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray,
-                        layout: Layout | None = None) -> dict[str, Any]:
-    """The summary of a run from the kernel's info vector and the signals at its last sample."""
+                        layout: Layout | None = None, chat: np.ndarray | None = None
+                        ) -> dict[str, Any]:
+    """The summary of a run from the kernel's info vector, the signals at its last sample and
+    the chatter accounts."""
     layout = layout or Layout.of(config)
+    chatter, warnings = ({}, []) if chat is None else chatter_summary(
+        chat, config.simulation.Ts, config.simulation.n_steps)
     status = Status(int(info[I_STATUS])).label
     detail = int(info[I_DETAIL])
     sig = dict(zip(layout.signals, (float(x) for x in last_sig), strict=True))
     t_end = float(info[I_T_END])
     samples = int(info[I_SAMPLES])
-    message = diagnose(status, detail, t_end, sig, config, samples, float(info[I_MAX_RN]))
+    message = diagnose(status, detail, t_end, sig, config, samples, float(info[I_MAX_RN]), info)
     nwin = int(info[I_NWIN])
     rms = math.sqrt(info[I_SUMSQ] / nwin) if nwin else None
     final = float(info[I_FINAL_RE])
@@ -162,7 +170,7 @@ def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray,
         final_R_e=final if math.isfinite(final) else None,
         effort_u=float(info[I_EFFORT_U]), effort_r=float(info[I_EFFORT_R]),
         saturated_samples_u=int(info[I_SAT_U]), saturated_samples_r=int(info[I_SAT_R]),
-        failure=_failure(status, detail, t_end, sig, config))
+        chatter=chatter, warnings=warnings, failure=_failure(status, detail, t_end, sig, config))
 
 
 def _table(names: tuple[str, ...], data: np.ndarray):
@@ -196,7 +204,8 @@ def _reason(detail: int, config: Any) -> tuple[str, str]:
         return ctrl.failures[detail]
     vessel_eq = config.component("vessel").equation
     eq = {D_RN: "(16)-(17)", D_TAU: ctrl.command_equation, D_STATE: vessel_eq,
-          D_BOUND: f"{vessel_eq}, {ctrl.command_equation}", D_EST: ctrl.state_equation}[detail]
+          D_BOUND: f"{vessel_eq}, {ctrl.command_equation}", D_EST: ctrl.state_equation,
+          D_JUMP: f"{vessel_eq}, (16)"}[detail]
     return Detail(detail).message, eq
 
 
@@ -211,7 +220,7 @@ def _failure(status: str, detail: int, t_end: float, sig: dict[str, float],
 
 
 def diagnose(status: str, detail: int, t_end: float, sig: dict[str, float], config: Any,
-             samples: int, max_R_n: float = 0.0) -> str:
+             samples: int, max_R_n: float = 0.0, info: np.ndarray | None = None) -> str:
     """One-paragraph diagnosis of how a run ended."""
     T = config.simulation.T
     ctrl = config.component("controller")
@@ -222,6 +231,12 @@ def diagnose(status: str, detail: int, t_end: float, sig: dict[str, float], conf
         return done + (f"R_e left b1(t) (max R_n = {max_R_n:.4g}), which does not end a run of "
                        f"controller {config.controller_name!r}")
     at = f"at t = {t_end:.4f} s (sample {samples})"
+    if detail == D_JUMP and info is not None:
+        return (f"diverged {at}: the state blew up — the speed reached "
+                f"{info[I_SPEED]:.4g} m/s (the reference moves at {info[I_REF_SPEED]:.3g} m/s) "
+                f"and R_n jumped from {info[I_RN_PREV]:.4g} to {sig['R_n']:.4g} within one "
+                f"sample; the bound crossing (R_e = {sig['R_e']:.4g} m, b1 = {sig['b1']:.4g} m) "
+                "is its consequence, not a slow loss of the prescribed performance")
     own = ctrl.diagnose(detail, at, sig, config)
     if own is not None:
         return own

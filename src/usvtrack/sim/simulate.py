@@ -11,7 +11,7 @@ import numpy as np
 from ..config import Scenario, load_config
 from ..core.params import ConfigError
 from .compose import loop_module
-from .layout import N_INFO, RMS_WINDOW, Layout
+from .layout import N_CHATTER, N_INFO, N_WINDOWS, RMS_WINDOW, Layout
 from .result import Result
 
 __all__ = ["simulate", "KernelArgs", "kernel_args", "run_kernel"]
@@ -87,8 +87,9 @@ def check_record_fits(s: Scenario, rows: int, columns: int) -> None:
 
 
 def run_kernel(s: Scenario, args: KernelArgs | None = None, rows: int | None = None
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Layout]:
-    """Run the compiled loop of ``s``; returns ``(record, info, last signals, layout)``.
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Layout, np.ndarray]:
+    """Run the compiled loop of ``s``; returns ``(record, info, last signals, layout,
+    chatter accounts)``.
 
     ``rows`` sizes the record (default: every ``log_every``-th sample).
     """
@@ -99,8 +100,9 @@ def run_kernel(s: Scenario, args: KernelArgs | None = None, rows: int | None = N
     rec = np.empty((n, len(layout.columns)))
     last_sig = np.full((1, len(layout.signals)), np.nan)
     info = np.zeros(N_INFO)
-    used = loop_module(s).run_loop(*args, rec, last_sig, info)
-    return rec[:used], info, last_sig[0], layout
+    chat = np.zeros((2, N_WINDOWS, N_CHATTER))
+    used = loop_module(s).run_loop(*args, rec, last_sig, info, chat)
+    return rec[:used], info, last_sig[0], layout, chat
 
 
 def simulate(config: Scenario | str | Any, *, log_every: int | None = None) -> Result:
@@ -124,5 +126,5 @@ def simulate(config: Scenario | str | Any, *, log_every: int | None = None) -> R
         config = load_config(config)
     if log_every is not None:
         config = config.replace(simulation=config.simulation.replace(log_every=int(log_every)))
-    rec, info, last_sig, layout = run_kernel(config)
-    return Result.from_kernel(config, rec, layout, info, last_sig)
+    rec, info, last_sig, layout, chat = run_kernel(config)
+    return Result.from_kernel(config, rec, layout, info, last_sig, chat)

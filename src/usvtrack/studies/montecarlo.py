@@ -95,7 +95,7 @@ def run_montecarlo(out: str | Path, *, cases: int = 1000, seed: int = 20261213,
 
 def _halves(out: Path, fail_dir: Path, cases: int, seed: int, base: str, workers, dask,
             dask_timeout: float, progress: bool, echo) -> tuple[dict[str, int], str]:
-    from .sweep import open_store, report, run_study
+    from .sweep import open_store, report, run_study, warning_counts
 
     L = [f"# Monte Carlo, {cases} cases, base {base}, seed {seed}", "",
          "Steady-state RMS of R_e is over the last 50 s of the 200 s horizon; transmissions per "
@@ -113,9 +113,12 @@ def _halves(out: Path, fail_dir: Path, cases: int, seed: int, base: str, workers
         counts = df["status"].value_counts().to_dict()
         for k, v in counts.items():
             totals[k] = totals.get(k, 0) + int(v)
+        warned = warning_counts(df)
         L += [f"## {half} ({len(df)} cases)", "",
               "| status | cases |", "|---|---|",
               *[f"| {k} | {v} |" for k, v in sorted(counts.items())], "",
+              "Warnings: " + (", ".join(f"{k} {len(v)} ({', '.join(v[:3])}…)"
+                                        for k, v in warned.items()) or "none") + ".", "",
               "| metric | min | p5 | median | p95 | max |", "|---|---|---|---|---|---|"]
         for m in ("max_R_n", "rms_R_e_last_50s", "transmissions_per_s_u",
                   "transmissions_per_s_r"):

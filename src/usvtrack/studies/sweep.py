@@ -40,8 +40,9 @@ __all__ = ["run_study", "open_store", "Store", "rerun_case", "export", "METRICS"
 METRICS = ("status", "message", "t_end", "samples", "max_R_n", "rms_R_e_last_50s", "final_R_e",
            "transmissions_u", "transmissions_r", "transmissions_per_s_u",
            "transmissions_per_s_r", "effort_u", "effort_r", "saturated_s_u", "saturated_s_r",
-           "failure")
-_SQL_TYPES = {"status": "TEXT", "message": "TEXT", "failure": "TEXT", "samples": "INTEGER",
+           "warnings", "failure")
+_SQL_TYPES = {"status": "TEXT", "message": "TEXT", "failure": "TEXT", "warnings": "TEXT",
+              "samples": "INTEGER",
               "transmissions_u": "INTEGER", "transmissions_r": "INTEGER"}
 STORE = "results.sqlite"
 
@@ -144,7 +145,7 @@ def db_path(db: sqlite3.Connection) -> str:
 
 
 def _sql(v: Any) -> Any:
-    if isinstance(v, dict):
+    if isinstance(v, (dict, list)):
         return json.dumps(v)
     if isinstance(v, (np.floating, np.integer)):
         return v.item()
@@ -612,6 +613,7 @@ def _report(df, study: Study, out: Path, figdir: Path, metrics: list[str], worst
               "|" + "---|" * (len(table.columns) + 1)]
         L += ["| " + " | ".join([str(idx), *(str(int(x)) for x in row)]) + " |"
               for idx, row in table.iterrows()]
+    L += _warnings(df)
     L += ["", "## Metrics", "", "| metric | min | median | p95 | max |", "|---|---|---|---|---|"]
     for m in metrics:
         y = np.asarray(df[m], dtype=float)
@@ -636,6 +638,27 @@ def _report(df, study: Study, out: Path, figdir: Path, metrics: list[str], worst
             L.append(f"![{name}](report/{name})")
     L += _worst(df, out, worst, worst_by)
     return "\n".join(L) + "\n"
+
+
+def warning_counts(df) -> dict[str, list[str]]:
+    """Case ids by warning kind (``chattering`` …) of a store's frame."""
+    out: dict[str, list[str]] = {}
+    if "warnings" not in df.columns:
+        return out
+    for cid, w in zip(df["case_id"], df["warnings"], strict=True):
+        for text in json.loads(w) if isinstance(w, str) and w else []:
+            out.setdefault(text.split(":")[0], []).append(cid)
+    return out
+
+
+def _warnings(df) -> list[str]:
+    counts = warning_counts(df)
+    L = ["", "## Warnings", ""]
+    if not counts:
+        return L + ["No case raised a warning (see docs/metrics.md for what is checked)."]
+    L += ["| warning | cases | first cases |", "|---|---|---|"]
+    L += [f"| {k} | {len(v)} | {', '.join(v[:5])} |" for k, v in counts.items()]
+    return L
 
 
 def _worst(df, out: Path, worst: int, by: str) -> list[str]:
