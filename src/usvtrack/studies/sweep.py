@@ -437,13 +437,20 @@ def check_dask(address: str, timeout: float | None = None) -> None:
     client.close()
 
 
-def _connect(address: str, timeout: float):
-    """A Dask client of the scheduler at ``address``, or a one-line ConfigError."""
+def _quiet_dask() -> None:
+    """Dask's own loggers print tracebacks for faults this module reports in one line."""
     import logging
 
+    for name in ["distributed", *logging.root.manager.loggerDict]:
+        if name.startswith("distributed"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+def _connect(address: str, timeout: float):
+    """A Dask client of the scheduler at ``address``, or a one-line ConfigError."""
     from dask.distributed import Client
 
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)  # one line, not screens
+    _quiet_dask()
     try:
         return Client(address, timeout=f"{timeout}s")
     except (OSError, TimeoutError) as exc:
