@@ -1,5 +1,5 @@
-"""``python -m usvtrack`` — same as the ``usvtrack`` command."""
+"""``python -m usvtrack``: the command line."""
 
-from .cli import main
+from .cli import entry
 
-raise SystemExit(main())
+entry()

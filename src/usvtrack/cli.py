@@ -15,7 +15,7 @@ from pathlib import Path
 from .core.files import atomic_dir, check_out
 from .core.params import ConfigError
 
-__all__ = ["main"]
+__all__ = ["main", "entry"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -209,6 +209,18 @@ def main(argv: list[str] | None = None) -> int:
         return 143
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def entry() -> None:
+    """The ``usvtrack`` command: :func:`main`, then exit. Once the command's work is done, a
+    late Ctrl-C or SIGTERM cannot interrupt the interpreter's shutdown into a bare signal death."""
+    try:
+        code = main()
+    except KeyboardInterrupt:  # in the instant between main's return and the line below
+        code = 130
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    sys.exit(code)
 
 
 def _dispatch(args: argparse.Namespace) -> int:

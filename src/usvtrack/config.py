@@ -68,7 +68,8 @@ MAX_SAMPLES = 50_000_000
 
 @dataclass(frozen=True)
 class SimulationParams(Params):
-    """Sampled-data simulation (SPEC.md §9): controller at ``Ts``, zero-order hold, RK4 plant."""
+    """Sampled-data simulation (docs/equations.md §9): controller at ``Ts``, zero-order hold,
+    RK4 plant."""
 
     section = "simulation"
     Ts: float = param(0.001, lo=0.0, hi=1.0, lo_open=True, unit="s",
@@ -381,7 +382,7 @@ def load_config(path: str | Path) -> Scenario:
 # ---------------------------------------------------------------------------------------------
 # presets
 # ---------------------------------------------------------------------------------------------
-_PAPER = {  # SPEC.md §8: η(0) and k_d per scenario; ν(0) = 0
+_PAPER = {  # docs/equations.md §8: η(0) and k_d per scenario; ν(0) = 0
     "I": (-5.0, -5.0, 0.01),
     "II": (-5.0, -5.0, 0.04),
     "III": (-10.0, -10.0, 0.01),

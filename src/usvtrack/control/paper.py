@@ -1,10 +1,10 @@
 """The paper's law and its robust variant as controller components.
 
-:class:`PaperLaw` is the law of Jiang et al. (2021), SPEC.md §4–§5: the surge channel
+:class:`PaperLaw` is the law of Jiang et al. (2021), docs/equations.md §4–§5: the surge channel
 (22)–(36) and the yaw channel (45)–(59), each with a first-order command filter (dynamic surface
 control) and three adaptive laws. Its state — both filter outputs and all six estimates — is an
 explicit tuple (layout :data:`STATE_NAMES`) that the simulation logs; nothing is hidden.
-Filters and estimates advance by forward Euler over one control sample (SPEC.md §9).
+Filters and estimates advance by forward Euler over one control sample (docs/equations.md §9).
 
 :class:`RobustLaw` is the same law with the switches of :class:`RobustControllerParams` turned
 on (``docs/robust.md``); with all of them off it is the paper's law to the bit.
@@ -63,7 +63,8 @@ _NONNEG = dict(lo=0.0)
 
 @dataclass(frozen=True)
 class PaperControllerParams(Params):
-    """Gains of (22)–(59), filter constants (24), (47) and initial estimates (SPEC.md §5, §9)."""
+    """Gains of (22)–(59), filter constants (24), (47) and initial estimates (docs/equations.md §5,
+    §9)."""
 
     section = "controller"
     k1: float = param(0.01, **_POS, doc="(22) gain on R_t")

@@ -1,4 +1,4 @@
-"""Quantizers between controller and thrusters (4)–(6), SPEC.md §7.
+"""Quantizers between controller and thrusters (4)–(6), docs/equations.md §7.
 
 * :class:`HysteresisLogQuantizer` — the HLQ: a relay staircase with memory over the levels
   ``τ_i = ρ^(1−i) τ_min`` and ``τ_i (1+δ)``, ``ρ = (1−δ)/(1+δ)``;
@@ -237,7 +237,7 @@ class _Logarithmic(_QuantizerBase, Params):
 
 @dataclass(frozen=True)
 class HysteresisLogQuantizer(_Logarithmic):
-    """Hysteresis logarithmic quantizer (Zhou, Wen, Yang, IEEE TAC 2014), SPEC.md §7."""
+    """Hysteresis logarithmic quantizer (Zhou, Wen, Yang, IEEE TAC 2014), docs/equations.md §7."""
 
     code: ClassVar[int] = KIND_HLQ
 

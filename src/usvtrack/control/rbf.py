@@ -1,4 +1,4 @@
-"""RBF network feature norm with the minimum-learning-parameter trick (7)–(8), SPEC.md §6.
+"""RBF network feature norm with the minimum-learning-parameter trick (7)–(8), docs/equations.md §6.
 
 ``h_j(ν) = exp(−‖ν − c_j‖² / (2 σ_j²))`` and ``h = ‖[h_1 … h_m]‖``; only the scalar bounds β̂
 are learned, so the controller needs ``h`` alone. Paper preset: ``m = 7``,

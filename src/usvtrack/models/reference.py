@@ -1,4 +1,4 @@
-"""The virtual target (9) and the tracking errors (10)–(14) (SPEC.md §2–§3).
+"""The virtual target (9) and the tracking errors (10)–(14) (docs/equations.md §2–§3).
 
 The target is a model like the vessel: :func:`target_rhs` returns derivatives only and is
 integrated together with the vessel in :mod:`usvtrack.sim.loop`; :func:`target_output` gives the
@@ -49,7 +49,7 @@ def target_init(p):
 
 @kernel
 def target_rhs(t, c, s, eta_d, p):
-    """Right-hand side of (9) (with ``cos ψ_d``, SPEC correction); ``c, s = cos ψ_d, sin ψ_d``.
+    """Right-hand side of (9) (with ``cos ψ_d``: docs/equations.md §2); ``c, s = cos ψ_d, sin ψ_d``.
 
     Returns ``(ẋ_d, ẏ_d, ψ̇_d)``.
     """

@@ -1,4 +1,4 @@
-"""The 3-DOF underactuated vessel, equations (1)–(3) with Table 1 (SPEC.md §1).
+"""The 3-DOF underactuated vessel, equations (1)–(3) with Table 1 (docs/equations.md §1).
 
 The model returns derivatives only; integration lives in :mod:`usvtrack.sim.loop`.
 

@@ -1,4 +1,4 @@
-"""The sampled-data closed loop (SPEC.md §9), written once for every combination of components.
+"""The sampled-data closed loop (docs/equations.md §9), written once for every combination.
 
 At every control sample ``t_k = k Ts`` (k = 0 … N, N = round(T/Ts)) the reference gives η_d and
 its rates, the controller computes ``(τ_u, τ_r)`` from the measured state, the actuator and the
