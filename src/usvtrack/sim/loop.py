@@ -313,3 +313,77 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_
     info[I_SPEED] = math.sqrt(eta_nu[3] * eta_nu[3] + eta_nu[4] * eta_nu[4])
     info[I_REF_SPEED] = math.sqrt(ref[3] * ref[3] + ref[4] * ref[4])
     return rows
+
+
+# ------------------------------------------------------------------------------------------------
+# the same loop driven from outside, one call per agent step (usvtrack.envs)
+# ------------------------------------------------------------------------------------------------
+@kernel
+def env_init(eta_nu0, pr, pd, pa, pqu, pqr):
+    """The integrated state and the components' states at t = 0."""
+    return (initial_state(eta_nu0, pr), disturbance_init(pd), actuator_init(pa),
+            quantizer_u_init(pqu), quantizer_r_init(pqr))
+
+
+@kernel
+def env_observe(t, xs, pr, pf):
+    """At a sample: ``(ref, eta_nu, track, R_n, psi_e)`` — the reference output, the measured
+    state, (10) and (15), the normalised error (16) and the line-of-sight heading error."""
+    ref, eta_nu, track = _measure(t, xs, pr, pf)
+    psi_los = math.atan2(track[1], track[0])
+    psi_e = psi_los - xs[2]
+    psi_e = psi_e - 2.0 * math.pi * math.floor((psi_e + math.pi) / (2.0 * math.pi))
+    return ref, eta_nu, track, track[2] / track[3], psi_e
+
+
+@kernel
+def env_advance(k, n, state, tau_u, tau_r, Q_prev, pv, pr, pd, pa, pqu, pqr, pf, Ts, N, bound,
+                stop_at_bound):
+    """Hold the command ``(τ_u, τ_r)`` over samples ``k … k+n−1`` (or to the horizon ``N``):
+    actuator, quantizers, RK4, exactly as :func:`run_loop` does after its controller. Returns
+    ``(k, state, status, detail, Q, transmissions, effort, saturated)`` at the sample reached;
+    ``status`` is not OK as soon as the state diverges or (``stop_at_bound``) R_n reaches 1."""
+    xs, ds, acs, qs_u, qs_r = state
+    Qu_prev, Qr_prev = Q_prev
+    trans_u = 0
+    trans_r = 0
+    effort_u = 0.0
+    effort_r = 0.0
+    sat_u = 0
+    sat_r = 0
+    status = OK
+    detail = D_NONE
+    Qu = Qu_prev
+    Qr = Qr_prev
+    end = min(k + n, N)
+    while k < end:
+        t = k * Ts
+        tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
+        sat_u += su
+        sat_r += sr
+        Qu, qs_u = quantizer_u_step(tu, qs_u, pqu)
+        Qr, qs_r = quantizer_r_step(tr, qs_r, pqr)
+        if Qu != Qu_prev:
+            trans_u += 1
+        if Qr != Qr_prev:
+            trans_r += 1
+        Qu_prev = Qu
+        Qr_prev = Qr
+        effort_u += Qu * Qu * Ts
+        effort_r += Qr * Qr * Ts
+        w = disturbance_stages(t, Ts, ds, pd)
+        xs = rk4_step(t, Ts, xs, Qu, Qr, w, pv, pr)
+        ds = disturbance_update(t, Ts, ds, pd)
+        k += 1
+        det = _state_trouble(xs, (0.0,), bound)
+        if det != D_NONE or abs(tu) > bound or abs(tr) > bound:
+            status = DIVERGED
+            detail = det if det != D_NONE else D_BOUND
+            break
+        ref, eta_nu, track = _measure(k * Ts, xs, pr, pf)
+        if stop_at_bound and not track[2] / track[3] < 1.0:
+            status = PP_VIOLATED
+            detail = D_RN
+            break
+    return (k, (xs, ds, acs, qs_u, qs_r), status, detail, (Qu, Qr), (trans_u, trans_r),
+            (effort_u, effort_r), (sat_u, sat_r))

@@ -1,0 +1,237 @@
+"""A Gymnasium environment whose world is any usvtrack scenario.
+
+The scenario's vessel, reference, disturbance, actuator and quantizers are the world; the agent
+takes the controller's place. One :meth:`TrackingEnv.step` holds the agent's command over
+``frame_skip`` control samples inside the scenario's compiled loop (:func:`env_advance` in
+``usvtrack/sim/loop.py``: the same actuator, quantizer and RK4 kernels as
+:func:`usvtrack.simulate`), so no Python runs per sample or per RK4 stage.
+
+Action: ``(τ_u, τ_r)`` scaled to ``[−1, 1]`` by ``tau_u_max``, ``tau_r_max`` (choose powers of two
+and the scaling is exact). Observation (:data:`OBSERVATION_NAMES`): the position error in the
+body axes, ``R_e``, the line-of-sight heading error, ν, the reference's rates, the bound ``b1``
+and ``R_n``. Reward per step, with the weights of :class:`RewardWeights`:
+``−w_error R_n² − w_effort (a_u² + a_r²) − w_transmissions (sent changes) + w_margin (1 − R_n)``,
+and ``−w_failure`` once when the episode terminates. ``terminated``: the bound crossed (when the
+scenario's controller slot would stop there — set ``stop_at_bound``) or the state diverged;
+``truncated``: the horizon ``T`` reached.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..config import Scenario, load_config
+from ..core.status import Status
+from ..sim.compose import loop_module
+from ..sim.simulate import kernel_args
+
+__all__ = ["TrackingEnv", "TrackingVectorEnv", "RewardWeights", "InitialDistribution",
+           "OBSERVATION_NAMES"]
+
+OBSERVATION_NAMES = ("x_e_body", "y_e_body", "R_e", "psi_e", "u", "v", "r", "xd_dot", "yd_dot",
+                     "psi_d_dot", "b1", "R_n")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the reward's terms (see the module docstring)."""
+
+    error: float = 1.0
+    effort: float = 0.01
+    transmissions: float = 0.0
+    margin: float = 0.0
+    failure: float = 100.0
+
+
+@dataclass(frozen=True)
+class InitialDistribution:
+    """Where :meth:`TrackingEnv.reset` starts an episode: the vessel at a distance from the
+    reference's initial point (uniform over the annulus), in any direction, heading within
+    ``heading`` of the line of sight, with body velocities drawn uniformly. ``None`` for the
+    scenario's own initial state."""
+
+    distance: tuple[float, float] = (1.0, 20.0)
+    bearing: tuple[float, float] = (-math.pi, math.pi)
+    heading: tuple[float, float] = (-math.pi / 3, math.pi / 3)
+    u: tuple[float, float] = (0.0, 0.5)
+    v: tuple[float, float] = (-0.1, 0.1)
+    r: tuple[float, float] = (-0.05, 0.05)
+
+
+class TrackingEnv(gym.Env):
+    """The tracking task of a scenario as a Gymnasium environment.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        The world: a scenario, preset name or TOML file (its controller slot is ignored except
+        for whether the bound ends an episode, see ``stop_at_bound``).
+    tau_u_max, tau_r_max : float
+        The command that action ±1 means.
+    frame_skip : int
+        Control samples per step.
+    initial : InitialDistribution or None
+        The distribution of initial states (None: the scenario's own, every episode).
+    reward : RewardWeights
+    stop_at_bound : bool
+        End an episode when R_n reaches 1.
+
+    Examples
+    --------
+    >>> import usvtrack.envs, gymnasium
+    >>> env = gymnasium.make("usvtrack/Tracking-v0", scenario="paper-I", frame_skip=100)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape
+    (12,)
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: Scenario | str = "paper-I", *, tau_u_max: float = 4.0,
+                 tau_r_max: float = 1.0, frame_skip: int = 1,
+                 initial: InitialDistribution | None = InitialDistribution(),
+                 reward: RewardWeights = RewardWeights(), stop_at_bound: bool = True) -> None:
+        self.scenario = scenario if isinstance(scenario, Scenario) else load_config(scenario)
+        if not (tau_u_max > 0 and tau_r_max > 0):
+            raise ValueError("tau_u_max and tau_r_max must be > 0")
+        if int(frame_skip) < 1:
+            raise ValueError("frame_skip must be an integer >= 1")
+        self.limits = (float(tau_u_max), float(tau_r_max))
+        self.frame_skip = int(frame_skip)
+        self.initial = initial
+        self.weights = reward
+        self.stop_at_bound = bool(stop_at_bound)
+        self._loop = loop_module(self.scenario)
+        self._args = kernel_args(self.scenario)
+        self.Ts = self._args.Ts
+        self.N = self._args.N
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(OBSERVATION_NAMES),),
+                                            dtype=np.float64)
+        self._state: Any = None
+        self._k = 0
+        self._Q = (0.0, 0.0)
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode (reproducible: the same seed gives the same initial state)."""
+        super().reset(seed=seed)
+        eta_nu0 = self._draw_initial()
+        a = self._args
+        self._state = self._loop.env_init(eta_nu0, a.pr, a.pd, a.pa, a.pqu, a.pqr)
+        self._k = 0
+        self._Q = (0.0, 0.0)
+        obs, R_n = self._observe()
+        return obs, self._info(Status.OK, 0, (0, 0))
+
+    def step(self, action):
+        """Hold the scaled action over ``frame_skip`` samples."""
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        a_u, a_r = (float(np.clip(x, -1.0, 1.0)) for x in np.asarray(action, dtype=float))
+        tau_u, tau_r = a_u * self.limits[0], a_r * self.limits[1]
+        A = self._args
+        (self._k, self._state, status, _detail, self._Q, trans, _effort, _sat) = (
+            self._loop.env_advance(self._k, self.frame_skip, self._state, tau_u, tau_r, self._Q,
+                                   A.pv, A.pr, A.pd, A.pa, A.pqu, A.pqr, A.pf, A.Ts, A.N,
+                                   A.bound, self.stop_at_bound))
+        obs, R_n = self._observe()
+        w = self.weights
+        terminated = status != Status.OK
+        finite = bool(np.all(np.isfinite(obs)))
+        if not finite:
+            obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
+            terminated = True
+        R_n_r = min(R_n, 10.0) if math.isfinite(R_n) else 10.0
+        reward = (-w.error * R_n_r * R_n_r - w.effort * (a_u * a_u + a_r * a_r)
+                  - w.transmissions * (trans[0] + trans[1]) + w.margin * (1.0 - R_n_r))
+        if terminated:
+            reward -= w.failure
+        truncated = not terminated and self._k >= self.N
+        return obs, float(reward), bool(terminated), bool(truncated), self._info(
+            Status(status) if finite else Status.DIVERGED, self._k, trans)
+
+    # ------------------------------------------------------------------ helpers
+    def _draw_initial(self) -> tuple[float, ...]:
+        i = self.scenario.initial
+        if self.initial is None:
+            return (i.x, i.y, i.psi, i.u, i.v, i.r)
+        d, rng = self.initial, self.np_random
+        lo, hi = d.distance
+        dist = math.sqrt(rng.uniform(lo * lo, hi * hi))
+        b = rng.uniform(*d.bearing)
+        x_d0, y_d0, _ = self.scenario.eta_d0
+        x, y = x_d0 + dist * math.cos(b), y_d0 + dist * math.sin(b)
+        psi = math.atan2(y_d0 - y, x_d0 - x) + rng.uniform(*d.heading)
+        return (x, y, psi, rng.uniform(*d.u), rng.uniform(*d.v), rng.uniform(*d.r))
+
+    def _observe(self) -> tuple[np.ndarray, float]:
+        ref, eta_nu, track, R_n, psi_e = self._loop.env_observe(self._k * self.Ts,
+                                                                self._state[0], self._args.pr,
+                                                                self._args.pf)
+        c, s = math.cos(eta_nu[2]), math.sin(eta_nu[2])
+        x_e, y_e = track[0], track[1]
+        obs = np.array([c * x_e + s * y_e, -s * x_e + c * y_e, track[2], psi_e, eta_nu[3],
+                        eta_nu[4], eta_nu[5], ref[3], ref[4], ref[5], track[3], R_n])
+        return obs, R_n
+
+    def _info(self, status: Status, k: int, trans) -> dict[str, Any]:
+        return {"t": k * self.Ts, "state": np.array(self._state[0]), "status": status.label,
+                "transmissions": trans}
+
+    @property
+    def state(self) -> np.ndarray:
+        """The integrated state ``(x, y, ψ, u, v, r, η_d)`` at the current sample."""
+        return np.array(self._state[0])
+
+    @property
+    def t(self) -> float:
+        """Time of the current sample [s]."""
+        return self._k * self.Ts
+
+
+class TrackingVectorEnv(gym.vector.VectorEnv):
+    """``num_envs`` independent copies of :class:`TrackingEnv` stepped together (Gymnasium's
+    VectorEnv API; an episode that ends is reset at the next step, ``NEXT_STEP`` autoreset).
+    Every copy advances inside its compiled loop; Python runs once per copy and step."""
+
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int, scenario: Scenario | str = "paper-I", **kwargs) -> None:
+        self.envs = [TrackingEnv(scenario, **kwargs) for _ in range(int(num_envs))]
+        self.num_envs = len(self.envs)
+        self.single_action_space = self.envs[0].action_space
+        self.single_observation_space = self.envs[0].observation_space
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space,
+                                                              self.num_envs)
+        self._done = np.zeros(self.num_envs, dtype=bool)
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        seeds = (seed if isinstance(seed, list) else
+                 [None] * self.num_envs if seed is None else
+                 [seed + i for i in range(self.num_envs)])
+        obs = [e.reset(seed=s)[0] for e, s in zip(self.envs, seeds, strict=True)]
+        self._done[:] = False
+        return np.stack(obs), {}
+
+    def step(self, actions):
+        obs, rew, term, trunc = [], [], [], []
+        for i, (env, a) in enumerate(zip(self.envs, np.asarray(actions), strict=True)):
+            if self._done[i]:
+                o, _ = env.reset()
+                r, te, tr = 0.0, False, False
+            else:
+                o, r, te, tr, _ = env.step(a)
+            obs.append(o)
+            rew.append(r)
+            term.append(te)
+            trunc.append(tr)
+        self._done = np.array(term) | np.array(trunc)
+        return (np.stack(obs), np.array(rew), np.array(term), np.array(trunc), {})
