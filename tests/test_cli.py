@@ -33,7 +33,7 @@ def test_config_then_run(tmp_path):
     cfg = tmp_path / "my.toml"
     cfg.write_text(_shorten(p.stdout, 3.0))
     out = tmp_path / "out"
-    r = cli("run", cfg, "--out", out, "--log-every", "10", "--format", "csv")
+    r = cli("run", cfg, "--out", out, "--log-every", "10", "--record", "csv")
     assert r.returncode == 0, r.stderr
     assert "ok" in r.stdout
     with open(out / "timeseries.csv") as f:

@@ -283,7 +283,7 @@ def test_plugin_by_module_path_end_to_end_through_the_cli(tmp_path):
     skipped, and it tracks as designed."""
     out = tmp_path / "pd"
     r = subprocess.run([sys.executable, "-m", "usvtrack", "run",
-                        str(PLUGINS / "pd-heading.toml"), "--out", str(out), "--format", "csv"],
+                        str(PLUGINS / "pd-heading.toml"), "--out", str(out), "--record", "csv"],
                        capture_output=True, text=True, env=_env(PLUGINS))
     assert r.returncode == 0, r.stderr
     header = (out / "timeseries.csv").read_text().splitlines()[0]

@@ -76,11 +76,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--log-every", type=_positive_int, default=None, metavar="N",
                    help="record every N-th control sample (None: simulation.log_every); "
                    "metrics use every sample")
-    r.add_argument("--format", default="parquet", choices=("parquet", "csv"),
+    r.add_argument("--record", default="parquet", choices=("parquet", "csv"),
                    help="file of the record: timeseries.parquet (compact, exact) or "
                    "timeseries.csv (exact text, about 2.5 times larger)")
-    r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    r.add_argument("--no-figures", action="store_true", help="skip the figures")
     r.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    _figure_options(r)
 
     pp = sub.add_parser("paper", help="run the paper's four scenarios and write report.md")
     pp._sub = "paper"
@@ -88,8 +89,9 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--csv-every", type=_positive_int, default=10, metavar="N",
                     help="keep every N-th sample in each timeseries.csv (metrics and figures "
                     "use every sample)")
-    pp.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    pp.add_argument("--no-figures", action="store_true", help="skip the figures")
     pp.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    _figure_options(pp)
 
     ls = sub.add_parser("presets", help="list the built-in presets")
     ls._sub = "presets"
@@ -108,6 +110,7 @@ def _parser() -> argparse.ArgumentParser:
                                                              for k, v in VARIANTS.items()))
     cp.add_argument("--no-figures", action="store_true", help="skip the overlay figures")
     cp.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    _figure_options(cp)
 
     mc = sub.add_parser("montecarlo", help="the robustness Monte Carlo (two halves): table, "
                         "failures as scenario files, histograms")
@@ -125,6 +128,21 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("--dask-timeout", type=_positive_float, default=10.0, metavar="S",
                     help=_DASK_TIMEOUT)
     mc.add_argument("--no-progress", action="store_true", help="no progress output")
+    _figure_options(mc)
+
+    an = sub.add_parser("animate", help="an animation (GIF, or MP4 with ffmpeg) of a run "
+                        "directory written by 'usvtrack run'")
+    an._sub = "animate"
+    an.add_argument("run_dir", help="a directory written by 'usvtrack run'")
+    an.add_argument("--out", required=True, help="the animation file, .gif or .mp4")
+    an.add_argument("--fps", type=_positive_int, default=20, help="frames per second")
+    an.add_argument("--duration", type=_positive_float, default=10.0,
+                    help="length of the animation [s] (the run is spread over it)")
+    an.add_argument("--width", type=_positive_int, default=640, help="pixels")
+    an.add_argument("--height", type=_positive_int, default=480, help="pixels")
+    an.add_argument("--hull-length", type=_positive_float, default=None, metavar="L",
+                    help="drawn hull length [m] (None: a 25th of the plot's extent)")
+    an.add_argument("--no-progress", action="store_true", help="no progress output")
 
     sw = sub.add_parser("sweep", help="run or resume a study (see also: sweep rerun | export | "
                         "report)", epilog="Also: 'usvtrack sweep rerun DIR CASE --out D' (full "
@@ -150,6 +168,13 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _figure_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--format", default="png", choices=("png", "pdf", "svg"),
+                   help="file format of the figures")
+    p.add_argument("--style", default="default", choices=("default", "paper"),
+                   help="'paper': serif fonts, column-width figures (use with pdf or svg)")
+
+
 def _sweep_parser(verb: str) -> argparse.ArgumentParser:
     p = _Parser(prog=f"usvtrack sweep {verb}")
     p._sub = f"sweep {verb}"
@@ -157,10 +182,13 @@ def _sweep_parser(verb: str) -> argparse.ArgumentParser:
     if verb == "rerun":
         p.add_argument("case", help="case id, e.g. c000042")
         p.add_argument("--out", required=True, help="output directory of the rerun")
-        p.add_argument("--format", default="parquet", choices=("parquet", "csv"),
+        p.add_argument("--record", default="parquet", choices=("parquet", "csv"),
                        help="file of the record")
-        p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+        p.add_argument("--no-figures", action="store_true", help="skip the figures")
         p.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+        _figure_options(p)
+    elif verb == "report":
+        _figure_options(p)
     elif verb == "export":
         p.add_argument("--format", default="parquet", choices=("parquet", "csv"),
                        help="file format")
@@ -195,6 +223,10 @@ def main(argv: list[str] | None = None) -> int:
             args.cmd = f"sweep-{argv[1]}"
         else:
             args = _parser().parse_args(argv)
+        if hasattr(args, "style"):
+            from .outputs.plots import figure_options
+
+            figure_options(args.format, args.style)
         return _dispatch(args)
     except ConfigError as exc:
         print(f"usvtrack: error: {exc}", file=sys.stderr)
@@ -275,9 +307,17 @@ def _dispatch(args: argparse.Namespace) -> int:
 
         check_out(args.out, args.overwrite)
         r = rerun_case(args.dir, args.case, args.out, figures=not args.no_figures,
-                       format=args.format, overwrite=args.overwrite)
+                       format=args.record, overwrite=args.overwrite)
         print(f"{args.case}: {r.status} — {r.message}; outputs in {args.out}")
         return 0 if r.ok else 1
+    if args.cmd == "animate":
+        from .outputs.animate import animate, print_progress
+
+        path = animate(args.run_dir, args.out, fps=args.fps, duration=args.duration,
+                       width=args.width, height=args.height, hull_length=args.hull_length,
+                       progress=None if args.no_progress else print_progress)
+        print(f"animation: {path}")
+        return 0
     if args.cmd == "sweep-export":
         from .studies.sweep import export
 
@@ -298,7 +338,7 @@ def _run(args: argparse.Namespace, cfg) -> int:
 
     result = simulate(scenario, log_every=args.log_every)
     with atomic_dir(args.out, args.overwrite) as tmp:
-        result.write(tmp, format=args.format)
+        result.write(tmp, format=args.record)
         if not args.no_figures:
             from .outputs.plots import save_figures
 

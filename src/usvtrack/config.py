@@ -171,6 +171,7 @@ class Scenario:
             return
         mine = self.to_dict()
         del mine["scenario"]
+        mine["simulation"]["log_every"] = ref["simulation"]["log_every"]  # records, no physics
         changed = _changed_paths(ref, mine)
         if changed:
             shown = ", ".join(changed[:4]) + (f" and {len(changed) - 4} more"

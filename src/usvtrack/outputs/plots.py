@@ -16,22 +16,61 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..control.funnel import b1 as b1_of_t  # noqa: E402
+from ..core.params import ConfigError  # noqa: E402
 from ..sim.result import Result  # noqa: E402
 
 __all__ = ["plot_trajectory", "plot_position_errors", "plot_velocity_errors", "plot_estimates",
-           "plot_forces", "save_figures", "save_overview", "figures_for", "FIGURES"]
+           "plot_forces", "save_figures", "save_overview", "figures_for", "FIGURES",
+           "figure_options", "ext"]
 
 plt.rcParams.update({
     "figure.dpi": 110,
     "savefig.dpi": 130,
-    "font.size": 10,
     "axes.grid": True,
     "grid.alpha": 0.3,
-    "legend.fontsize": 9,
-    "lines.linewidth": 1.2,
 })
+_DEFAULT_STYLE = {"font.family": "sans-serif", "font.size": 10, "axes.titlesize": 10,
+                  "axes.labelsize": 10, "legend.fontsize": 9, "xtick.labelsize": 9,
+                  "ytick.labelsize": 9, "lines.linewidth": 1.2, "axes.linewidth": 0.8,
+                  "grid.linewidth": 0.8, "savefig.bbox": None}
+plt.rcParams.update(_DEFAULT_STYLE)
 
 _COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+
+#: the file format of every figure written, and the scale of the figure sizes
+_OPTIONS = {"format": "png", "scale": 1.0}
+FORMATS = ("png", "pdf", "svg")
+STYLES = ("default", "paper")
+_PAPER_STYLE = {"font.family": "serif", "font.serif": ["DejaVu Serif"], "font.size": 7,
+                "axes.titlesize": 7, "axes.labelsize": 7, "legend.fontsize": 6,
+                "xtick.labelsize": 6, "ytick.labelsize": 6, "lines.linewidth": 0.8,
+                "axes.linewidth": 0.5, "grid.linewidth": 0.4, "savefig.bbox": "tight",
+                "pdf.fonttype": 42, "svg.fonttype": "none"}
+
+
+def figure_options(format: str = "png", style: str = "default") -> None:
+    """Set the format (``png``, ``pdf``, ``svg``) and style of the figures written from now on.
+
+    ``style="paper"``: vector-friendly serif fonts at 7 pt and figures scaled to a journal's
+    column (a width of about 3.5 in for the single-panel figures); use it with ``pdf`` or
+    ``svg``.
+    """
+    if format not in FORMATS:
+        raise ConfigError("--format", format, f"must be one of {', '.join(FORMATS)}")
+    if style not in STYLES:
+        raise ConfigError("--style", style, f"must be one of {', '.join(STYLES)}")
+    _OPTIONS["format"] = format
+    _OPTIONS["scale"] = 0.5 if style == "paper" else 1.0
+    plt.rcParams.update(_PAPER_STYLE if style == "paper" else _DEFAULT_STYLE)
+
+
+def ext() -> str:
+    """The file extension of the figures (``png`` unless :func:`figure_options` said else)."""
+    return _OPTIONS["format"]
+
+
+def _fs(w: float, h: float) -> tuple[float, float]:
+    return w * _OPTIONS["scale"], h * _OPTIONS["scale"]
 
 
 def envelope(t: np.ndarray, y: np.ndarray, buckets: int = 2500) -> tuple[np.ndarray, np.ndarray]:
@@ -74,7 +113,7 @@ def _mark_end(ax, r: Result, color) -> None:
 def plot_trajectory(results: Sequence[Result] | Result):
     """Figure 2: the vessel's path in the x–y plane with the virtual target's."""
     results = [results] if isinstance(results, Result) else list(results)
-    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    fig, ax = plt.subplots(figsize=_fs(6.4, 5.6))
     longest = max(results, key=lambda r: r.t[-1] if len(r) else 0.0)
     for i, r in enumerate(results):
         c = _COLORS[i % len(_COLORS)]
@@ -99,10 +138,10 @@ def plot_position_errors(results: Sequence[Result] | Result):
     results = [results] if isinstance(results, Result) else list(results)
     with_psi = all("psi_e" in r for r in results)
     if with_psi:
-        fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(7.2, 8.0), sharex=True,
+        fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=_fs(7.2, 8.0), sharex=True,
                                          gridspec_kw={"height_ratios": (1.2, 1.0, 1.0)})
     else:
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.2, 5.6), sharex=True)
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=_fs(7.2, 5.6), sharex=True)
         a3 = None
     axes = [a for a in (a1, a2, a3) if a is not None]
     T = max(r.config.simulation.T for r in results)
@@ -163,7 +202,7 @@ def _robust_ylim(ax, series) -> bool:
 
 def _two_panel(results, top, bottom, title):
     results = [results] if isinstance(results, Result) else list(results)
-    fig, axes = plt.subplots(2, 1, figsize=(7.2, 5.6), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=_fs(7.2, 5.6), sharex=True)
     clipped = False
     for ax, (name, ylabel) in zip(axes, (top, bottom), strict=True):
         for i, r in enumerate(results):
@@ -195,7 +234,7 @@ def _zoom_window(t: np.ndarray, q: np.ndarray, steps: int = 12) -> tuple[float, 
 
 def plot_forces(r: Result):
     """Figure 8: quantized and unquantized force and moment, with a zoom where steps show."""
-    fig, axes = plt.subplots(2, 2, figsize=(10.0, 6.4), gridspec_kw={"width_ratios": (2, 1)})
+    fig, axes = plt.subplots(2, 2, figsize=_fs(10.0, 6.4), gridspec_kw={"width_ratios": (2, 1)})
     for row, (raw, q, unit) in enumerate((("tau_u", "Q_tau_u", "tau_u [-]"),
                                           ("tau_r", "Q_tau_r", "tau_r [-]"))):
         ax, az = axes[row]
@@ -222,23 +261,23 @@ def plot_forces(r: Result):
     return fig
 
 
-#: file name -> (figure function, the signals it needs); a figure whose signals a run does not
+#: file stem -> (figure function, the signals it needs); a figure whose signals a run does not
 #: record (a controller without λ̂ has no Figure 5) is skipped, not faked
 FIGURES = {
-    "fig2_trajectory.png": (plot_trajectory, ("x", "y", "x_d", "y_d")),
-    "fig3_position_errors.png": (plot_position_errors, ("R_e",)),
-    "fig4_velocity_errors.png": (plot_velocity_errors, ("u_e", "r_e")),
-    "fig5_lambda_hat.png": (lambda r: plot_estimates(r, "lambda"),
+    "fig2_trajectory": (plot_trajectory, ("x", "y", "x_d", "y_d")),
+    "fig3_position_errors": (plot_position_errors, ("R_e",)),
+    "fig4_velocity_errors": (plot_velocity_errors, ("u_e", "r_e")),
+    "fig5_lambda_hat": (lambda r: plot_estimates(r, "lambda"),
                             ("lambda1_hat", "lambda2_hat")),
-    "fig6_D_hat.png": (lambda r: plot_estimates(r, "D"), ("D1_hat", "D2_hat")),
-    "fig7_beta_hat.png": (lambda r: plot_estimates(r, "beta"), ("beta1_hat", "beta2_hat")),
-    "fig8_forces.png": (plot_forces, ("tau_u", "tau_r", "Q_tau_u", "Q_tau_r")),
+    "fig6_D_hat": (lambda r: plot_estimates(r, "D"), ("D1_hat", "D2_hat")),
+    "fig7_beta_hat": (lambda r: plot_estimates(r, "beta"), ("beta1_hat", "beta2_hat")),
+    "fig8_forces": (plot_forces, ("tau_u", "tau_r", "Q_tau_u", "Q_tau_r")),
 }
 
 
 def figures_for(results: Sequence[Result]) -> list[str]:
-    """The figure files that every one of ``results`` has the signals for."""
-    return [name for name, (_fn, needs) in FIGURES.items()
+    """The figure files (``stem.ext``) that every one of ``results`` has the signals for."""
+    return [f"{stem}.{ext()}" for stem, (_fn, needs) in FIGURES.items()
             if all(n in r for r in results for n in needs)]
 
 
@@ -248,7 +287,7 @@ def save_figures(result: Result, out: str | Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for name in figures_for([result]):
-        fig = FIGURES[name][0](result)
+        fig = FIGURES[name.rsplit(".", 1)[0]][0](result)
         fig.savefig(out / name)
         plt.close(fig)
         paths.append(out / name)
@@ -263,7 +302,7 @@ def save_overview(results: Sequence[Result], out: str | Path, prefix: str = "") 
     for name in figures_for(results):
         if name.startswith("fig8"):
             continue
-        fig = FIGURES[name][0](results)
+        fig = FIGURES[name.rsplit(".", 1)[0]][0](results)
         path = out / f"{prefix}{name}"
         fig.savefig(path)
         plt.close(fig)
@@ -293,7 +332,7 @@ def plot_study_metric(df, metric: str, unit: str = "", bound: float | None = Non
     by status; ``bound`` draws a vertical line (R_n = 1)."""
     y_all = np.asarray(df[metric], dtype=float)
     fin = np.isfinite(y_all)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.6))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=_fs(9.0, 3.6))
     if fin.any():
         bins = np.histogram_bin_edges(y_all[fin], bins=min(60, max(10, int(np.sqrt(fin.sum())))))
         groups = [(s, y_all[fin & np.asarray(df["status"] == s)]) for s in _statuses(df)]
@@ -327,7 +366,7 @@ def plot_study_scatter(df, metric: str, fields: Sequence[str], unit: str = "",
     n = max(1, len(fields))
     cols = min(3, n)
     rows = -(-n // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=_fs(4.2 * cols, 3.4 * rows), squeeze=False)
     y = np.asarray(df[metric], dtype=float)
     status = np.asarray(df["status"])
     rng = np.random.default_rng(0)
@@ -367,7 +406,7 @@ _UNITS = {"R_e": "m", "psi_e": "rad", "u_e": "m/s", "r_e": "rad/s", "Q_tau_u": "
 
 def plot_overlay(results: Sequence[Result], name: str):
     """One signal of several runs on one axis (labels: the runs' names)."""
-    fig, ax = plt.subplots(figsize=(7.2, 3.6))
+    fig, ax = plt.subplots(figsize=_fs(7.2, 3.6))
     for i, r in enumerate(results):
         c = _COLORS[i % len(_COLORS)]
         _line(ax, r.t, r[name], color=c, label=_label(r))
@@ -388,12 +427,12 @@ def plot_overlay(results: Sequence[Result], name: str):
 
 def save_comparison(results: Sequence[Result], out: str | Path,
                     quantities: Sequence[str]) -> list[Path]:
-    """Overlay figures ``compare_<signal>.png`` of the named signals of several runs."""
+    """Overlay figures ``compare_<signal>.<ext>`` of the named signals of several runs."""
     out = Path(out)
     paths = []
     for q in quantities:
         fig = plot_overlay(results, q)
-        fig.savefig(out / f"compare_{q}.png")
+        fig.savefig(out / f"compare_{q}.{ext()}")
         plt.close(fig)
-        paths.append(out / f"compare_{q}.png")
+        paths.append(out / f"compare_{q}.{ext()}")
     return paths

@@ -16,6 +16,7 @@ from ..config import Scenario, paper_scenario
 from ..sim.batch import process_pool
 from ..sim.metrics import failure_mechanism, required_surge_thrust
 from ..sim.simulate import simulate
+from .plots import ext
 
 __all__ = ["run_paper", "RunRecord", "SCENARIOS", "VARIANTS"]
 
@@ -281,10 +282,11 @@ def render_report(results: dict[str, RunRecord], figures: bool,
         L.append("")
         if figures:
             d = rq.config.name
-            L += [f"![trajectory {d}]({d}/fig2_trajectory.png)",
-                  f"![position errors {d}]({d}/fig3_position_errors.png)",
-                  f"![forces {d}]({d}/fig8_forces.png)", "",
-                  f"All figures of this run: `{d}/fig2_…fig8_*.png`; without quantization: "
+            e = ext()
+            L += [f"![trajectory {d}]({d}/fig2_trajectory.{e})",
+                  f"![position errors {d}]({d}/fig3_position_errors.{e})",
+                  f"![forces {d}]({d}/fig8_forces.{e})", "",
+                  f"All figures of this run: `{d}/fig2_…fig8_*.{e}`; without quantization: "
                   f"`{d}-none/`.", ""]
     mech = {n: r.mechanism for n, r in results.items()}
     failing = [n for n, m in mech.items() if m is not None]

@@ -16,7 +16,6 @@ The base's actuator limits (``[actuator]``) apply to every variant.
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -25,6 +24,7 @@ from ..config import Scenario
 from ..control.paper import PaperControllerParams, RobustControllerParams
 from ..control.quantizer import LogQuantizer, NoQuantizer
 from ..core.params import ConfigError
+from ..outputs.tables import write_table
 from ..sim.result import Result
 from ..sim.simulate import simulate
 
@@ -99,10 +99,7 @@ def compare(base: Scenario, out: str | Path, names: Sequence[str] = tuple(VARIAN
         results[c.name] = r
         echo(f"{c.name:<16} {r.status:<12} max R_n = {r.summary['max_R_n']:.4f}")
     rows = [_row(n, r) for n, r in results.items()]
-    with open(out / "compare.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COMPARE_COLUMNS)
-        w.writeheader()
-        w.writerows(rows)
+    write_table(rows, COMPARE_COLUMNS, out / "compare", caption=f"Comparison on {base.name}")
     if figures:
         from ..outputs.plots import save_comparison
 
@@ -137,7 +134,9 @@ def _markdown(base: Scenario, rows: list[dict[str, Any]], figures: bool,
     L += ["", "Variants: " + "; ".join(f"`{r['variant']}` — {VARIANTS[r['variant']][0]}"
                                        for r in rows) + "."]
     if figures:
-        L += ["", *[f"![{q}](compare_{q}.png)" for q in quantities]]
+        from ..outputs.plots import ext
+
+        L += ["", *[f"![{q}](compare_{q}.{ext()})" for q in quantities]]
     return "\n".join(L) + "\n"
 
 

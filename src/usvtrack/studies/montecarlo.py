@@ -18,6 +18,7 @@ import numpy as np
 from ..config import PRESETS, dumps
 from ..core.files import atomic_dir, atomic_file
 from ..core.params import ConfigError
+from ..outputs.tables import write_table
 from .study import loads_study
 
 __all__ = ["HALVES", "study_text", "run_montecarlo"]
@@ -86,21 +87,25 @@ def run_montecarlo(out: str | Path, *, cases: int = 1000, seed: int = 20261213,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with atomic_dir(out / "failures", overwrite=True) as fail_dir, \
+            atomic_dir(out / "tables", overwrite=True) as tables, \
             atomic_file(out / "montecarlo.md") as md:
-        totals, text = _halves(out, fail_dir, cases, seed, base, workers, dask, dask_timeout,
-                               progress, echo)
+        totals, text, rows = _halves(out, fail_dir, cases, seed, base, workers, dask,
+                                     dask_timeout, progress, echo)
         md.write_text(text, encoding="utf-8")
+        write_table(rows, ("half", "status", "cases"), tables / "status",
+                    caption=f"Monte Carlo, {cases} cases, base {base}, seed {seed}")
     return totals
 
 
 def _halves(out: Path, fail_dir: Path, cases: int, seed: int, base: str, workers, dask,
-            dask_timeout: float, progress: bool, echo) -> tuple[dict[str, int], str]:
+            dask_timeout: float, progress: bool, echo) -> tuple[dict[str, int], str, list]:
     from .sweep import open_store, report, run_study, warning_counts
 
     L = [f"# Monte Carlo, {cases} cases, base {base}, seed {seed}", "",
          "Steady-state RMS of R_e is over the last 50 s of the 200 s horizon; transmissions per "
          "second of each channel (an unquantized link sends 1000).", ""]
     totals: dict[str, int] = {}
+    rows: list[dict[str, Any]] = []
     for half in HALVES:
         text = study_text(half, cases, seed, base)
         study = loads_study(text)
@@ -113,6 +118,7 @@ def _halves(out: Path, fail_dir: Path, cases: int, seed: int, base: str, workers
         counts = df["status"].value_counts().to_dict()
         for k, v in counts.items():
             totals[k] = totals.get(k, 0) + int(v)
+            rows.append({"half": half, "status": k, "cases": int(v)})
         warned = warning_counts(df)
         L += [f"## {half} ({len(df)} cases)", "",
               "| status | cases |", "|---|---|",
@@ -137,4 +143,5 @@ def _halves(out: Path, fail_dir: Path, cases: int, seed: int, base: str, workers
           (f"{n_bad} failures, each as a ready-to-run scenario in `failures/` "
            "(`usvtrack run failures/NAME.toml --out DIR`)." if n_bad else
            "No failures: every case kept the bound with status ok.")]
-    return totals, "\n".join(L) + "\n"
+    L += ["", "The status table as CSV and booktabs LaTeX: `tables/status.csv|tex`."]
+    return totals, "\n".join(L) + "\n", rows

@@ -32,6 +32,7 @@ from ..config import dumps, loads
 from ..core.files import atomic_dir, atomic_file, check_out
 from ..core.jit import source_hash
 from ..core.params import ConfigError
+from ..outputs.tables import write_table
 from ..sim.batch import process_pool, run_summary
 from .study import Study, load_study, loads_study
 
@@ -601,7 +602,7 @@ def _report(df, study: Study, out: Path, figdir: Path, metrics: list[str], worst
             worst_by: str) -> str:
     import matplotlib.pyplot as plt
 
-    from ..outputs.plots import plot_study_metric, plot_study_scatter
+    from ..outputs.plots import ext, plot_study_metric, plot_study_scatter
 
     fields = [c for c in study.columns if c in df.columns]
     kinds = _field_kinds(study, df)
@@ -622,21 +623,30 @@ def _report(df, study: Study, out: Path, figdir: Path, metrics: list[str], worst
               for idx, row in table.iterrows()]
     L += _warnings(df)
     L += ["", "## Metrics", "", "| metric | min | median | p95 | max |", "|---|---|---|---|---|"]
+    table = []
     for m in metrics:
         y = np.asarray(df[m], dtype=float)
         y = y[np.isfinite(y)]
-        if y.size:
-            L.append(f"| {m} | {y.min():.4g} | {np.median(y):.4g} | "
-                     f"{np.percentile(y, 95):.4g} | {y.max():.4g} |")
-        else:
-            L.append(f"| {m} | — | — | — | — |")
-    L.append("")
+        stats = ([float(y.min()), float(np.median(y)), float(np.percentile(y, 95)),
+                  float(y.max())] if y.size else [None] * 4)
+        table.append(dict(zip(("metric", "min", "median", "p95", "max"), [m, *stats],
+                              strict=True)))
+        L.append("| " + " | ".join([m, *(_num(v) for v in stats)]) + " |")
+    write_table(table, ("metric", "min", "median", "p95", "max"), figdir / "metrics",
+                caption=f"Study {study.name}: metrics over {len(df)} cases")
+    write_table([{"status": s, "cases": int(n), "share": float(n / len(df))}
+                 for s, n in (df["status"].value_counts().items() if len(df) else [])],
+                ("status", "cases", "share"), figdir / "status",
+                caption=f"Study {study.name}: outcome by status")
+    L += ["", "Tables as CSV and booktabs LaTeX: `report/metrics.csv|tex`, "
+          "`report/status.csv|tex`.", ""]
     for m in metrics:
         unit = METRIC_UNITS.get(m, "")
         bound = 1.0 if m == "max_R_n" else None
-        figs = [(f"dist_{m}.png", lambda m=m, u=unit, b=bound: plot_study_metric(df, m, u, b))]
+        figs = [(f"dist_{m}.{ext()}",
+                 lambda m=m, u=unit, b=bound: plot_study_metric(df, m, u, b))]
         if fields:
-            figs.append((f"scatter_{m}.png", lambda m=m, u=unit, b=bound: plot_study_scatter(
+            figs.append((f"scatter_{m}.{ext()}", lambda m=m, u=unit, b=bound: plot_study_scatter(
                 df, m, fields, u, kinds, units, b)))
         for name, fn in figs:
             fig = fn()
