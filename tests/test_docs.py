@@ -75,3 +75,15 @@ def test_the_makefile_targets_are_what_the_readme_says():
     mk = (ROOT / "Makefile").read_text()
     assert "usvtrack paper --out $(OUT)" in mk and "-m pytest" in mk
     assert "make test" in (ROOT / ".ci" / "run").read_text()
+
+
+@pytest.mark.parametrize("module", ["usvtrack", "usvtrack.sim.simulate", "usvtrack.sim.batch",
+                                    "usvtrack.config", "usvtrack.control.quantizer",
+                                    "usvtrack.envs.tracking", "usvtrack.interop.pycontrol"])
+def test_the_docstring_examples_run(module):
+    import doctest
+    import importlib
+
+    res = doctest.testmod(importlib.import_module(module),
+                          optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert res.attempted > 0 and res.failed == 0

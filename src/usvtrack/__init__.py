@@ -36,7 +36,16 @@ REGISTRIES = {"vessel": VESSELS, "reference": REFERENCES, "disturbance": DISTURB
 
 
 def components() -> dict[str, dict[str, type]]:
-    """Every registered component (built-in and installed plug-ins), by kind and name."""
+    """Every registered component (built-in and installed plug-ins), by kind and name.
+
+    Examples
+    --------
+    >>> import usvtrack
+    >>> sorted(usvtrack.components())
+    ['actuator', 'controller', 'disturbance', 'quantizer', 'reference', 'vessel']
+    >>> usvtrack.components()["controller"]["paper"].source
+    'Jiang, Mao, Su, Zheng, Symmetry 2021, 13, 2208, (22)-(59)'
+    """
     return {kind: dict(reg.items()) for kind, reg in REGISTRIES.items()}
 
 

@@ -366,6 +366,16 @@ def load_config(path: str | Path) -> Scenario:
     ------
     ConfigError
         With a one-line message naming the field, the value and what is allowed.
+
+    Examples
+    --------
+    >>> import usvtrack
+    >>> usvtrack.load_config("paper-III").initial.x
+    -10.0
+    >>> usvtrack.loads("[disturbance]\\nk_d = -1.0\\n")
+    Traceback (most recent call last):
+    ...
+    usvtrack.core.params.ConfigError: disturbance.k_d = -1.0: must be a number >= 0
     """
     p = Path(path)
     if not p.exists() and str(path) in PRESETS:
@@ -403,6 +413,15 @@ def paper_scenario(which: str, quantizer: str = "hlq", controller: str = "paper"
     controller : str
         ``"paper"`` (the published law), or ``"robust"`` for the same scenario under the
         robust variant (``robust-I`` …; the paper's gains, the robust switches on).
+
+    Examples
+    --------
+    >>> import usvtrack
+    >>> s = usvtrack.paper_scenario("II")
+    >>> s.name, s.disturbance.k_d, s.controller_name
+    ('paper-II', 0.04, 'paper')
+    >>> usvtrack.paper_scenario("I", quantizer="none").component_name("quantizer_u")
+    'none'
     """
     key = which.removeprefix("paper-").removeprefix("robust-")
     if which.startswith("robust-"):

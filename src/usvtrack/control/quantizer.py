@@ -310,6 +310,18 @@ def quantize(samples: np.ndarray, delta: float, tau_min: float) -> np.ndarray:
     -------
     ndarray
         The quantized samples ``Q(τ)``, same length, each in ``{0, ±τ_i, ±τ_i(1+δ)}``.
+
+    Examples
+    --------
+    >>> import usvtrack
+
+    With δ = 0.1 and τ_min = 0.005 the levels are τ_1 = 0.005, τ_1 (1 + δ) = 0.0055,
+    τ_i = τ_min (1.1/0.9)^(i-1): 0.006 rises past τ_1/(1 - δ) = 0.00556 to 0.0055, which holds
+    while |τ| stays above τ_1, then 0.005 holds down to τ_1/(1 + δ); -0.2 passes through zero to
+    the level τ_19 = 0.18521 (its next threshold τ_19/(1 - δ) = 0.2058 is not reached):
+
+    >>> usvtrack.quantize([0.004, 0.006, 0.0055, 0.0049, -0.2], delta=0.1, tau_min=0.005)
+    array([ 0.        ,  0.0055    ,  0.0055    ,  0.005     , -0.1852...])
     """
     return HysteresisLogQuantizer(delta=delta, tau_min=tau_min).run(samples)
 

@@ -159,6 +159,15 @@ def simulate_batch(configs: Sequence[Scenario] | Iterable[Scenario], workers: in
     list
         The summaries (the same dicts as ``summary.json``) in input order; with
         ``keep_timeseries=True`` the full :class:`~usvtrack.Result` objects instead.
+
+    Examples
+    --------
+    >>> import usvtrack
+    >>> base = usvtrack.paper_scenario("I")
+    >>> base = base.replace(simulation=base.simulation.replace(T=2.0))
+    >>> cases = [base.set("initial.x", x) for x in (-6.0, -5.0, -4.0)]
+    >>> [s["status"] for s in usvtrack.simulate_batch(cases, workers=1)]
+    ['ok', 'ok', 'ok']
     """
     return list(iter_batch(configs, workers, keep_timeseries=keep_timeseries,
                            log_every=log_every, chunk_size=chunk_size))

@@ -121,6 +121,16 @@ def simulate(config: Scenario | str | Any, *, log_every: int | None = None) -> R
     Result
         Named signals, status (``ok``, ``pp_violated``, ``singular``, ``diverged``), diagnosis and
         summary. A failed run keeps everything recorded up to the failing sample.
+
+    Examples
+    --------
+    >>> import usvtrack
+    >>> cfg = usvtrack.paper_scenario("I")
+    >>> res = usvtrack.simulate(cfg.replace(simulation=cfg.simulation.replace(T=10.0)))
+    >>> res.status, res.summary["samples"]
+    ('ok', 10001)
+    >>> float(res["R_e"][0]) == cfg.R_e0
+    True
     """
     if not isinstance(config, Scenario):
         config = load_config(config)
