@@ -150,6 +150,15 @@ def _measure(t, xs, pr, pf):
 
 
 @kernel
+def _send(tau_u, tau_r, qs_u, qs_r, Qu_prev, Qr_prev, pqu, pqr):
+    """Both quantizers over one sample: ``(Q(τ_u), Q(τ_r), their states, and 1 for each
+    channel whose sent value changed — a transmission)``."""
+    Qu, qs_u = quantizer_u_step(tau_u, qs_u, pqu)
+    Qr, qs_r = quantizer_r_step(tau_r, qs_r, pqr)
+    return Qu, Qr, qs_u, qs_r, int(Qu != Qu_prev), int(Qr != Qr_prev)
+
+
+@kernel
 def _blown_up(R_n, R_n_prev, eta_nu, ref):
     """A bound crossing caused by a blow-up of the state: R_n rose by more than ``JUMP_RN`` in
     one sample while the speed exceeded ``JUMP_SPEED_FACTOR`` times the reference's."""
@@ -251,12 +260,9 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pc, pm, pf, Ts, N, log_every, k_
             break
         sat_u += su
         sat_r += sr
-        Qu, qs_u = quantizer_u_step(tu, qs_u, pqu)
-        Qr, qs_r = quantizer_r_step(tr, qs_r, pqr)
-        if Qu != Qu_prev:
-            trans_u += 1
-        if Qr != Qr_prev:
-            trans_r += 1
+        Qu, Qr, qs_u, qs_r, du, dr = _send(tu, tr, qs_u, qs_r, Qu_prev, Qr_prev, pqu, pqr)
+        trans_u += du
+        trans_r += dr
         Qu_prev = Qu
         Qr_prev = Qr
         if k >= k_win:
@@ -361,12 +367,9 @@ def env_advance(k, n, state, tau_u, tau_r, Q_prev, pv, pr, pd, pa, pqu, pqr, pf,
         tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
         sat_u += su
         sat_r += sr
-        Qu, qs_u = quantizer_u_step(tu, qs_u, pqu)
-        Qr, qs_r = quantizer_r_step(tr, qs_r, pqr)
-        if Qu != Qu_prev:
-            trans_u += 1
-        if Qr != Qr_prev:
-            trans_r += 1
+        Qu, Qr, qs_u, qs_r, du, dr = _send(tu, tr, qs_u, qs_r, Qu_prev, Qr_prev, pqu, pqr)
+        trans_u += du
+        trans_r += dr
         Qu_prev = Qu
         Qr_prev = Qr
         effort_u += Qu * Qu * Ts
