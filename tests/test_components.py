@@ -135,6 +135,29 @@ def test_vessel_zero_input_never_gains_energy(comp):
 
 
 @pytest.mark.parametrize("comp", _all("vessel"), ids=_ids(_all("vessel")))
+def test_vessel_solves_the_general_form_exactly(comp):
+    """M ν̇ + C(ν)ν + D(ν)ν = τ with ν̇ from the kernel, C(ν) written from MODELS.md's formula
+    and D(ν) from the model's own matrix form (a second formulation); and the power balance
+    d/dt(½νᵀMν) = νᵀτ − νᵀD(ν)ν (C does no work)."""
+    rng = np.random.default_rng(9)
+    p = comp.params_class()
+    M = comp.mass_matrix(p)
+    assert np.allclose(M, M.T) and np.all(np.linalg.eigvalsh(M) > 0)
+    for _ in range(100):
+        nu = rng.uniform(-1.5, 1.5, 3)
+        tau = rng.uniform(-2, 2, 3)
+        nu_dot = comp.rhs(0.0, [0, 0, 0.3, *nu], tau, p)[3:]
+        u, v, r = nu
+        m11, m22, m23 = M[0, 0], M[1, 1], M[1, 2]
+        C = np.array([[0, 0, -m22 * v - m23 * r], [0, 0, m11 * u],
+                      [m22 * v + m23 * r, -m11 * u, 0]])
+        D = comp.damping_matrix(p, nu)
+        scale = np.abs(tau).max() + np.abs(D @ nu).max() + np.abs(C @ nu).max()
+        np.testing.assert_allclose(M @ nu_dot + C @ nu + D @ nu, tau, atol=1e-12 * scale)
+        assert nu @ M @ nu_dot == pytest.approx(nu @ tau - nu @ D @ nu, abs=1e-12 * scale)
+
+
+@pytest.mark.parametrize("comp", _all("vessel"), ids=_ids(_all("vessel")))
 def test_vessel_kinematics_rotate_body_velocities(comp):
     rng = np.random.default_rng(6)
     p = comp.params_class()

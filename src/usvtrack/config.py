@@ -102,13 +102,17 @@ class Slot(NamedTuple):
     registry: Registry
     default: str  # name of the default component
     note: str  # what the table is, for the template
+    #: selecting another component keeps the parameters the two share (gains, densities);
+    #: not for vessels and references, whose same-named parameters mean other things
+    keep_shared: bool = True
 
 
 #: the component slots of a scenario, in file order
 SLOTS: tuple[Slot, ...] = (
     Slot("vessel", "vessel", VESSELS, "paper", "Vessel model; the controller knows only its "
-         "nominal inertia m11, m22, m33."),
-    Slot("reference", "reference", REFERENCES, "target", "What the vessel tracks."),
+         "nominal inertia m11, m22, m33.", keep_shared=False),
+    Slot("reference", "reference", REFERENCES, "target", "What the vessel tracks.",
+         keep_shared=False),
     Slot("disturbance", "disturbance", DISTURBANCES, "sinusoid", "Environmental forces."),
     Slot("controller", "controller", CONTROLLERS, "paper", "The tracking law."),
     Slot("quantizer_u", "quantizer.u", QUANTIZERS, "hlq", "Quantizer of the surge force tau_u "
@@ -269,8 +273,9 @@ class Scenario:
 
     def set(self, path: str, value: Any) -> Scenario:
         """A copy with the field at dotted ``path`` set (``disturbance.k_d``,
-        ``quantizer.u.delta``, ``vessel.model`` …), validated; selecting another component keeps
-        the parameters the two share."""
+        ``quantizer.u.delta``, ``vessel.model`` …), validated; selecting another controller,
+        quantizer, actuator or disturbance keeps the parameters the two share (another vessel
+        or reference starts from its own defaults)."""
         return self.set_all([(path, value)])
 
     def set_all(self, changes: list[tuple[str, Any]]) -> Scenario:
@@ -284,7 +289,7 @@ class Scenario:
                 grouped = {}
                 old = getattr(s, attr)
                 keep = {k: v for k, v in old.to_dict().items()
-                        if k in select.params_class.field_names()}
+                        if k in select.params_class.field_names() and _SLOT[attr].keep_shared}
                 s = s.replace(**{attr: select.params_class.from_dict(keep, _SLOT[attr].table)})
             else:
                 grouped.setdefault(attr, {})[key] = value

@@ -105,6 +105,11 @@ class Vessel(Component):
         raise NotImplementedError
 
     @classmethod
+    def damping_matrix(cls, params: Params, nu) -> np.ndarray:
+        """D(ν) as a 3×3 matrix (for checks and analysis; the kernel computes D(ν)ν)."""
+        raise NotImplementedError
+
+    @classmethod
     def nominal(cls, params: Params) -> tuple[float, float, float]:
         """The diagonal ``(m11, m22, m33)`` that a model-based controller is told."""
         M = cls.mass_matrix(params)

@@ -8,11 +8,14 @@ from .actuator import Saturation
 from .disturbance import NoDisturbance, Sinusoid
 from .reference import VirtualTarget
 from .vessel import PaperVessel
+from .vessels import CyberShip2, SupplyVessel
 
 __all__ = ["VESSELS", "REFERENCES", "DISTURBANCES", "ACTUATORS"]
 
 VESSELS = Registry(Vessel, "model")
 VESSELS.add(PaperVessel)
+VESSELS.add(SupplyVessel)
+VESSELS.add(CyberShip2)
 
 REFERENCES = Registry(Reference, "kind")
 REFERENCES.add(VirtualTarget)

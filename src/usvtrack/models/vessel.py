@@ -87,6 +87,14 @@ class PaperVessel(Vessel):
     def mass_matrix(cls, params: VesselParams) -> np.ndarray:
         return np.diag([params.m11, params.m22, params.m33])
 
+    @classmethod
+    def damping_matrix(cls, params: VesselParams, nu) -> np.ndarray:
+        """D(ν) of (3), diagonal."""
+        p, (u, v, r) = params, nu
+        return np.diag([p.d_u + p.d_u2 * abs(u) + p.d_u3 * u * u,
+                        p.d_v + p.d_v2 * abs(v) + p.d_v3 * v * v,
+                        p.d_r + p.d_r2 * abs(r) + p.d_r3 * r * r])
+
 
 def rhs(t: float, state: np.ndarray, forces: np.ndarray, params: VesselParams) -> np.ndarray:
     """Vessel derivative ``f(t, state, input, params) -> state_dot``.
