@@ -130,6 +130,24 @@ def _parser() -> argparse.ArgumentParser:
     mc.add_argument("--no-progress", action="store_true", help="no progress output")
     _figure_options(mc)
 
+    mv = sub.add_parser("manoeuvre", help="a turning circle or zig-zag of a vessel model: "
+                        "figures and the usual numbers")
+    mv._sub = "manoeuvre"
+    mv.add_argument("model", help="vessel model (see 'usvtrack components')")
+    mv.add_argument("kind", choices=("turning-circle", "zigzag"), help="the manoeuvre")
+    mv.add_argument("--out", required=True, help="output directory (absent or empty)")
+    mv.add_argument("--speed", type=_positive_float, default=None,
+                    help="approach speed [m/s] (None: the model's default)")
+    mv.add_argument("--tau-r", type=_positive_float, default=None,
+                    help="yaw moment (None: the model's default)")
+    mv.add_argument("--angle", type=_positive_float, default=10.0,
+                    help="zig-zag heading change that flips the moment [deg]")
+    mv.add_argument("--T", type=_positive_float, default=None, help="duration [s] (None: "
+                    "600 for the turning circle, 300 for the zig-zag)")
+    mv.add_argument("--no-figures", action="store_true", help="skip the figure")
+    mv.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    _figure_options(mv)
+
     an = sub.add_parser("animate", help="an animation (GIF, or MP4 with ffmpeg) of a run "
                         "directory written by 'usvtrack run'")
     an._sub = "animate"
@@ -310,6 +328,16 @@ def _dispatch(args: argparse.Namespace) -> int:
                        format=args.record, overwrite=args.overwrite)
         print(f"{args.case}: {r.status} — {r.message}; outputs in {args.out}")
         return 0 if r.ok else 1
+    if args.cmd == "manoeuvre":
+        from .studies.manoeuvre import manoeuvre
+
+        check_out(args.out, args.overwrite)
+        nums = manoeuvre(args.model, args.kind, args.out, speed=args.speed, tau_r=args.tau_r,
+                         angle_deg=args.angle, T=args.T, figures=not args.no_figures,
+                         overwrite=args.overwrite)
+        for k, v in nums.items():
+            print(f"{k:<20} {v:.4g}" if isinstance(v, float) else f"{k:<20} {v}")
+        return 0
     if args.cmd == "animate":
         from .outputs.animate import animate, print_progress
 

@@ -5,7 +5,7 @@ One registry per kind; a new component is one module here plus its registry line
 """
 
 from ..core.component import Controller, Quantizer, Registry
-from .openloop import OpenLoop
+from .openloop import OpenLoop, ZigZag
 from .paper import PaperLaw, RobustLaw
 from .quantizer import HLQ, StaticLog, Unquantized
 
@@ -15,6 +15,7 @@ CONTROLLERS = Registry(Controller, "name")
 CONTROLLERS.add(PaperLaw)
 CONTROLLERS.add(RobustLaw)
 CONTROLLERS.add(OpenLoop)
+CONTROLLERS.add(ZigZag)
 
 QUANTIZERS = Registry(Quantizer, "kind")
 QUANTIZERS.add(HLQ)

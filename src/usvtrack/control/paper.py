@@ -95,6 +95,9 @@ class PaperControllerParams(Params):
     lambda2_hat0: float = param(1.0, doc="initial lambda2_hat")
     cos_min: float = param(1e-6, lo=0.0, hi=1.0, lo_open=True, hi_open=True,
                            doc="(22) is reported singular when |cos psi_e| < cos_min")
+    m11: float = param(0.0, lo=0.0, doc="nominal surge inertia the law assumes (0: the vessel's)")
+    m22: float = param(0.0, lo=0.0, doc="nominal sway inertia the law assumes (0: the vessel's)")
+    m33: float = param(0.0, lo=0.0, doc="nominal yaw inertia the law assumes (0: the vessel's)")
     transform: str = param("tangent", kind=str, choices=("tangent", "none"),
                            doc="'tangent': (16)-(19); 'none': the same law on R_e itself "
                            "(V1 = R_e^2/2, no prescribed bound), for comparison")
@@ -322,6 +325,14 @@ class PaperLaw(Controller):
     @classmethod
     def kernel_params(cls, params: PaperControllerParams, scenario: Any) -> tuple:
         return params.kernel_params(), scenario.rbf.kernel_params()
+
+    @classmethod
+    def nominal(cls, params: PaperControllerParams, scenario: Any) -> tuple[float, float, float]:
+        """The law's model: its own m11, m22, m33 where set, else the vessel's diagonal."""
+        vessel = scenario.component("vessel").nominal(scenario.vessel)
+        return tuple(float(own) if own > 0 else v  # type: ignore[return-value]
+                     for own, v in zip((params.m11, params.m22, params.m33), vessel,
+                                       strict=True))
 
     @classmethod
     def stops_at_bound(cls, params: PaperControllerParams) -> bool:

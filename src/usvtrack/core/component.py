@@ -217,6 +217,12 @@ class Controller(Component):
         return cls.bounded
 
     @classmethod
+    def nominal(cls, params: Params, scenario: Any) -> tuple[float, float, float]:
+        """The model ``(m11, m22, m33)`` the law is told (default: the vessel's diagonal; a
+        mismatch with the true vessel is then a choice of the scenario)."""
+        return scenario.component("vessel").nominal(scenario.vessel)
+
+    @classmethod
     def diagnose(cls, detail: int, at: str, sig: dict[str, float], config: Any) -> str | None:
         """The message for one of this controller's own failure details (None: generic)."""
         return None

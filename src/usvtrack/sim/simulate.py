@@ -51,7 +51,7 @@ def kernel_args(s: Scenario) -> KernelArgs:
     N = sim.n_steps
     k_win = max(0, N - int(round(RMS_WINDOW / sim.Ts)))
     ctrl = s.component("controller")
-    pm = s.component("vessel").nominal(s.vessel)
+    pm = ctrl.nominal(s.controller, s)
     return KernelArgs(eta_nu0, _kp(s, "vessel"), _kp(s, "reference"), _kp(s, "disturbance"),
                       _kp(s, "actuator"), _kp(s, "quantizer_u"), _kp(s, "quantizer_r"),
                       _kp(s, "controller"), pm, s.performance.kernel_params(),
