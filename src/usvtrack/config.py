@@ -453,7 +453,7 @@ def paper_scenario(which: str, quantizer: str = "hlq", controller: str = "paper"
     )
 
 
-_PRESET_NAME = re.compile(r"^(paper|robust)-(I|II|III|IV)(?:-(log|none))?$")
+_PRESET_NAME = re.compile(r"^(paper|robust|supply)-(I|II|III|IV)(?:-(log|none))?$")
 _preset_dicts: dict[str, dict[str, Any]] = {}
 _making_preset: list[bool] = [False]
 
@@ -461,13 +461,13 @@ _making_preset: list[bool] = [False]
 def _preset_dict(name: str) -> dict[str, Any] | None:
     """The tables of the preset called ``name`` (``paper-II``, ``robust-I-log`` …), or None."""
     m = _PRESET_NAME.match(name)
-    if m is None or _making_preset[0]:
+    if m is None or _making_preset[0] or (m.group(1) == "supply" and m.group(3)):
         return None
     if name not in _preset_dicts:
         _making_preset[0] = True
         try:
-            d = paper_scenario(m.group(2), quantizer=m.group(3) or "hlq",
-                               controller=m.group(1)).to_dict()
+            d = (preset(name) if m.group(1) == "supply" else paper_scenario(
+                m.group(2), quantizer=m.group(3) or "hlq", controller=m.group(1))).to_dict()
         finally:
             _making_preset[0] = False
         del d["scenario"]
@@ -489,13 +489,29 @@ def _changed_paths(a: dict[str, Any], b: dict[str, Any], prefix: str = "") -> li
 
 
 PRESETS: tuple[str, ...] = (tuple(f"paper-{k}" for k in _PAPER)
-                            + tuple(f"robust-{k}" for k in _PAPER))
+                            + tuple(f"robust-{k}" for k in _PAPER)
+                            + tuple(f"supply-{k}" for k in _PAPER))
 
 
 def preset(name: str) -> Scenario:
-    """A named preset (see :data:`PRESETS`)."""
+    """A named preset (see :data:`PRESETS`): the paper's four scenarios under the paper's law
+    (``paper-I`` …) and the robust variant (``robust-I`` …), and on the ``supply`` vessel — the
+    paper's vessel with its off-diagonal terms restored — under the paper's law unchanged
+    (``supply-I`` …)."""
     if name not in PRESETS:
         raise ConfigError("preset", name, f"unknown preset; known: {', '.join(PRESETS)}")
+    if name.startswith("supply-"):
+        flag = _making_preset[0]
+        _making_preset[0] = True
+        try:
+            base = paper_scenario(name.removeprefix("supply-"))
+            s = base.set("vessel.model", "supply")
+        finally:
+            _making_preset[0] = flag
+        key = name.removeprefix("supply-")
+        return s.replace(name=name, description=(
+            f"Scenario {key} of Jiang et al. (2021) on the supply vessel (m23 = -0.0744, d23, "
+            "d32 restored), the paper's law unchanged (it assumes the diagonal model)"))
     return paper_scenario(name)
 
 
