@@ -47,8 +47,8 @@ def _with(comp, base=None) -> usvtrack.Scenario:
     s = base or usvtrack.paper_scenario("I")
     s = s.replace(simulation=s.simulation.replace(T=1.0))
     if comp.kind == "quantizer":
-        return s.replace(quantizer_u=comp.params_class(), quantizer_r=comp.params_class())
-    return s.replace(**{_slot(comp.kind): comp.params_class()})
+        return s.replace(quantizer_u=comp.example(), quantizer_r=comp.example())
+    return s.replace(**{_slot(comp.kind): comp.example()})
 
 
 def _ids(comps):
@@ -173,7 +173,7 @@ def test_vessel_kinematics_rotate_body_velocities(comp):
 @pytest.mark.parametrize("comp", _all("reference"), ids=_ids(_all("reference")))
 def test_reference_rates_match_its_motion(comp):
     """The output's rates equal the central differences of its pose, integrated from its rhs."""
-    p = comp.params_class().kernel_params()
+    p = comp.kernel_params(comp.example(), None)
     eta = comp.kernels["init"](p)
     h = 1e-3
     poses, rates = [], []
@@ -188,13 +188,16 @@ def test_reference_rates_match_its_motion(comp):
         k2 = f(k * h + h / 2, math.cos(mid[2]), math.sin(mid[2]), mid, p)
         eta = tuple(e + h * d for e, d in zip(eta, k2, strict=True))
     poses, rates = np.array(poses), np.array(rates)
+    poses[:, 2] = np.unwrap(poses[:, 2])
     fd = (poses[2:] - poses[:-2]) / (2 * h)
-    np.testing.assert_allclose(fd, rates[1:-1], atol=1e-6)
+    np.testing.assert_allclose(fd[:, :2], rates[1:-1, :2], atol=1e-6)
+    # a spline's heading rate may kink at its knots: the central difference there is O(h)
+    np.testing.assert_allclose(fd[:, 2], rates[1:-1, 2], atol=1e-4)
 
 
 @pytest.mark.parametrize("comp", _all("disturbance"), ids=_ids(_all("disturbance")))
 def test_disturbance_stages_are_the_forces_at_the_stage_times(comp):
-    p = comp.params_class().kernel_params()
+    p = comp.kernel_params(comp.example(), None)
     st = comp.kernels["init"](p)
     h = 0.01
     for k in range(100):
@@ -210,16 +213,21 @@ def test_disturbance_stages_are_the_forces_at_the_stage_times(comp):
 @pytest.mark.parametrize("comp", _all("quantizer") + _all("actuator"),
                          ids=_ids(_all("quantizer") + _all("actuator")))
 def test_channel_parts_pass_zero_and_stay_finite(comp):
+    """Quantizers keep the sign; actuators never amplify: the applied force lies between the
+    previous applied force and the command (a rate limit lags, a saturation clips)."""
     rng = np.random.default_rng(8)
-    p = comp.params_class().kernel_params()
+    p = comp.kernel_params(comp.example(), None)
     st = comp.kernels["init"](p)
+    prev = (0.0, 0.0)
     for tau in rng.normal(0, 3, 500):
         if comp.kind == "quantizer":
             q, st = comp.kernels["step"](float(tau), st, p)
             assert math.isfinite(q) and (q == 0.0 or np.sign(q) == np.sign(tau))
         else:
             tu, tr, su, sr, st = comp.kernels["step"](float(tau), -float(tau), st, p)
-            assert abs(tu) <= abs(tau) and abs(tr) <= abs(tau)
+            assert abs(tu) <= max(abs(tau), abs(prev[0])) and abs(tr) <= max(abs(tau),
+                                                                                abs(prev[1]))
+            prev = (tu, tr)
     if comp.kind == "quantizer":
         assert comp.kernels["step"](0.0, comp.kernels["init"](p), p)[0] == 0.0
 

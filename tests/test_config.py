@@ -14,7 +14,7 @@ from usvtrack.config import PRESETS
 
 @pytest.mark.parametrize("name", PRESETS)
 def test_presets_round_trip(name):
-    s = paper_scenario(name)
+    s = usvtrack.config.preset(name)
     text = dumps(s)
     assert loads(text) == s
     assert tomllib.loads(text)["controller"]["k2"] == 20.0
@@ -60,7 +60,7 @@ BAD = [
     ("[vessel]\nd_u = -0.1\n", "vessel.d_u", ">= 0"),
     ("[quantizer.u]\ndelta = 1.5\n", "quantizer.u.delta", "< 1"),
     ("[quantizer.r]\ndelta = 0.0\n", "quantizer.r.delta", "> 0"),
-    ("[quantizer.u]\nkind = \"uniform\"\n", "quantizer.u.kind", "unknown quantizer"),
+    ("[quantizer.u]\nkind = \"gaussian\"\n", "quantizer.u.kind", "unknown quantizer"),
     ("[quantizer.u]\nkind = \"none\"\ndelta = 0.1\n", "quantizer.u.delta", "unknown key"),
     ("[quantizer.x]\n", "quantizer.x", "unknown key"),
     ("[performance]\nb0 = 5.0\n", "performance.b0", "R_e(0)"),

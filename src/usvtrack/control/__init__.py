@@ -8,6 +8,7 @@ from ..core.component import Controller, Quantizer, Registry
 from .openloop import OpenLoop, ZigZag
 from .paper import PaperLaw, RobustLaw
 from .quantizer import HLQ, StaticLog, Unquantized
+from .uniform import UniformQuantizer
 
 __all__ = ["CONTROLLERS", "QUANTIZERS"]
 
@@ -21,3 +22,4 @@ QUANTIZERS = Registry(Quantizer, "kind")
 QUANTIZERS.add(HLQ)
 QUANTIZERS.add(StaticLog)
 QUANTIZERS.add(Unquantized)
+QUANTIZERS.add(UniformQuantizer)

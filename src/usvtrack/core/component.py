@@ -59,6 +59,11 @@ class Component:
         return params.kernel_params()
 
     @classmethod
+    def example(cls) -> Params:
+        """A valid parameter object for the contract tests (default: the defaults)."""
+        return cls.params_class()
+
+    @classmethod
     def check(cls) -> None:
         """Raise ``TypeError`` if the class does not fulfil its kind's contract."""
         where = f"{cls.__module__}.{cls.__qualname__}"

@@ -6,7 +6,10 @@ One registry per kind; a new component is one module here plus its registry line
 from ..core.component import Actuator, Disturbance, Reference, Registry, Vessel
 from .actuator import Saturation
 from .disturbance import NoDisturbance, Sinusoid
+from .gauss_markov import GaussMarkov
+from .rate_limit import RateLimited
 from .reference import VirtualTarget
+from .references import Circle, CsvTrajectory, Lemniscate, Line, SinusoidPath, Waypoints
 from .vessel import PaperVessel
 from .vessels import CyberShip2, SupplyVessel
 
@@ -19,10 +22,14 @@ VESSELS.add(CyberShip2)
 
 REFERENCES = Registry(Reference, "kind")
 REFERENCES.add(VirtualTarget)
+for _ref in (Line, Circle, SinusoidPath, Lemniscate, Waypoints, CsvTrajectory):
+    REFERENCES.add(_ref)
 
 DISTURBANCES = Registry(Disturbance, "kind")
 DISTURBANCES.add(Sinusoid)
 DISTURBANCES.add(NoDisturbance)
+DISTURBANCES.add(GaussMarkov)
 
 ACTUATORS = Registry(Actuator, "kind")
 ACTUATORS.add(Saturation)
+ACTUATORS.add(RateLimited)

@@ -1,0 +1,73 @@
+"""Components of the world beyond the paper: the uniform quantizer, rate-limited actuators and
+Gauss-Markov disturbance forces (each also goes through the contract tests by being
+registered)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import usvtrack
+from usvtrack.control.openloop import OpenLoopParams
+from usvtrack.control.uniform import UniformParams, UniformQuantizer
+from usvtrack.models.gauss_markov import GaussMarkovParams
+from usvtrack.models.rate_limit import RateLimitParams
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-100, 100), st.floats(1e-4, 10))
+def test_uniform_quantizer_error_is_at_most_half_a_step(tau, step):
+    p = UniformQuantizer.kernel_params(UniformParams(step=step), None)
+    q, _ = UniformQuantizer.kernels["step"](tau, (0.0,), p)
+    k = q / step
+    assert abs(q - tau) <= 0.5 * step * (1 + 1e-12) and abs(k - round(k)) < 1e-9
+
+
+def _open_loop(**kw):
+    s = usvtrack.Scenario(controller=OpenLoopParams(**kw)).set("disturbance.kind", "none")
+    s = s.set("quantizer.u.kind", "none").set("quantizer.r.kind", "none")
+    return s.replace(initial=s.initial.replace(x=0.0, y=0.0, psi=0.0))
+
+
+def test_rate_limits_hold_per_sample():
+    s = _open_loop(tau_u=1.0, tau_r=-0.3)
+    s = s.replace(actuator=RateLimitParams(tau_u_rate=0.5, tau_r_rate=0.2, tau_u_max=0.8,
+                                           Ts=0.01),
+                  simulation=s.simulation.replace(T=5.0, Ts=0.01))
+    r = usvtrack.simulate(s)
+    Qu, Qr = r["Q_tau_u"], r["Q_tau_r"]
+    assert np.abs(np.diff(Qu)).max() <= 0.5 * 0.01 * (1 + 1e-12)
+    assert Qu[0] == pytest.approx(0.005) and Qu.max() == 0.8  # ramps, then the magnitude limit
+    assert Qr[-1] == pytest.approx(-0.3)  # reached at 0.2/s after 1.5 s
+    assert r.summary["saturated_s_u"] > 0
+
+
+def _gm(seed=3, T=2000.0, Ts=0.1, **kw):
+    s = _open_loop()
+    gm = GaussMarkovParams(sigma_u=0.02, T_u=10.0, Ts=Ts, seed=seed, **kw)
+    return s.replace(disturbance=gm, simulation=s.simulation.replace(T=T, Ts=Ts))
+
+
+def test_gauss_markov_statistics():
+    """Stationary first-order process: std sigma, autocorrelation exp(-lag/T)."""
+    w = usvtrack.simulate(_gm(T=20000.0))["w_u"]
+    assert w.std() == pytest.approx(0.02, rel=0.1)
+    lag = 100  # 10 s = one time constant
+    rho = np.corrcoef(w[:-lag], w[lag:])[0, 1]
+    assert rho == pytest.approx(math.exp(-1.0), abs=0.05)
+    assert abs(w.mean()) < 0.2 * 0.02
+
+
+def test_gauss_markov_is_seeded_and_batch_invariant():
+    a, b = usvtrack.simulate(_gm(seed=3)), usvtrack.simulate(_gm(seed=3))
+    np.testing.assert_array_equal(a["w_u"], b["w_u"])
+    assert not np.array_equal(a["w_u"], usvtrack.simulate(_gm(seed=4))["w_u"])
+    cases = [_gm(seed=k, T=200.0) for k in range(4)]
+    alone = [usvtrack.simulate(c).summary for c in cases]
+    batch = usvtrack.simulate_batch(cases, workers=2, chunk_size=1)
+    for x, y in zip(alone, batch, strict=True):
+        assert x["final_R_e"] == y["final_R_e"] and x["effort_u"] == y["effort_u"]
