@@ -106,6 +106,23 @@ def test_the_vector_environment_steps_and_resets_its_copies():
     np.testing.assert_array_equal(single.reset(seed=8)[0], venv.reset(seed=7)[0][1])
 
 
+def test_the_vector_environment_is_its_copies_stepped_at_once():
+    """One compiled call for all copies gives each copy exactly what a TrackingEnv gives."""
+    s = _short(T=5.0)
+    venv = usvtrack.envs.TrackingVectorEnv(3, s, frame_skip=100)
+    vo, _ = venv.reset(seed=11)
+    singles = [usvtrack.envs.TrackingEnv(s, frame_skip=100) for _ in range(3)]
+    so = [e.reset(seed=11 + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(vo, np.stack(so))
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        a = rng.uniform(-1, 1, (3, 2))
+        ov, rv, tv, trv, _ = venv.step(a)
+        for i, e in enumerate(singles):
+            o, r, te, tr, _ = e.step(a[i])
+            assert np.array_equal(ov[i], o) and rv[i] == r and (tv[i], trv[i]) == (te, tr)
+
+
 def test_the_random_search_example_runs():
     r = subprocess.run([sys.executable, str(ROOT / "examples" / "rl_random_search.py"),
                         "--iterations", "2", "--episodes", "1", "--horizon", "5"],

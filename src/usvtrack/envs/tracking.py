@@ -141,20 +141,10 @@ class TrackingEnv(gym.Env):
             self._loop.env_advance(self._k, self.frame_skip, self._state, tau_u, tau_r, self._Q,
                                    A.pv, A.pr, A.pd, A.pa, A.pqu, A.pqr, A.pf, A.Ts, A.N,
                                    A.bound, self.stop_at_bound))
-        obs, R_n = self._observe()
-        w = self.weights
-        terminated = status != Status.OK
-        finite = bool(np.all(np.isfinite(obs)))
-        if not finite:
-            obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
-            terminated = True
-        R_n_r = min(R_n, 10.0) if math.isfinite(R_n) else 10.0
-        reward = (-w.error * R_n_r * R_n_r - w.effort * (a_u * a_u + a_r * a_r)
-                  - w.transmissions * (trans[0] + trans[1]) + w.margin * (1.0 - R_n_r))
-        if terminated:
-            reward -= w.failure
+        obs, _R_n = self._observe()
+        obs, reward, terminated, finite = _outcome(obs, status, (a_u, a_r), trans, self.weights)
         truncated = not terminated and self._k >= self.N
-        return obs, float(reward), bool(terminated), bool(truncated), self._info(
+        return obs, reward, terminated, bool(truncated), self._info(
             Status(status) if finite else Status.DIVERGED, self._k, trans)
 
     # ------------------------------------------------------------------ helpers
@@ -172,14 +162,9 @@ class TrackingEnv(gym.Env):
         return (x, y, psi, rng.uniform(*d.u), rng.uniform(*d.v), rng.uniform(*d.r))
 
     def _observe(self) -> tuple[np.ndarray, float]:
-        ref, eta_nu, track, R_n, psi_e = self._loop.env_observe(self._k * self.Ts,
-                                                                self._state[0], self._args.pr,
-                                                                self._args.pf)
-        c, s = math.cos(eta_nu[2]), math.sin(eta_nu[2])
-        x_e, y_e = track[0], track[1]
-        obs = np.array([c * x_e + s * y_e, -s * x_e + c * y_e, track[2], psi_e, eta_nu[3],
-                        eta_nu[4], eta_nu[5], ref[3], ref[4], ref[5], track[3], R_n])
-        return obs, R_n
+        obs = np.array(self._loop.env_observation(self._k * self.Ts, self._state[0],
+                                                  self._args.pr, self._args.pf))
+        return obs, float(obs[-1])
 
     def _info(self, status: Status, k: int, trans) -> dict[str, Any]:
         return {"t": k * self.Ts, "state": np.array(self._state[0]), "status": status.label,
@@ -196,42 +181,93 @@ class TrackingEnv(gym.Env):
         return self._k * self.Ts
 
 
+def _outcome(obs: np.ndarray, status: int, action, trans, w: RewardWeights):
+    """``(obs, reward, terminated, finite)`` of one step (the reward of the module docstring)."""
+    terminated = status != Status.OK
+    finite = bool(np.all(np.isfinite(obs)))
+    if not finite:
+        obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
+        terminated = True
+    R_n = float(obs[-1])
+    R_n_r = min(R_n, 10.0) if math.isfinite(R_n) and finite else 10.0
+    a_u, a_r = action
+    reward = (-w.error * R_n_r * R_n_r - w.effort * (a_u * a_u + a_r * a_r)
+              - w.transmissions * (trans[0] + trans[1]) + w.margin * (1.0 - R_n_r))
+    if terminated:
+        reward -= w.failure
+    return obs, float(reward), bool(terminated), finite
+
+
 class TrackingVectorEnv(gym.vector.VectorEnv):
-    """``num_envs`` independent copies of :class:`TrackingEnv` stepped together (Gymnasium's
-    VectorEnv API; an episode that ends is reset at the next step, ``NEXT_STEP`` autoreset).
-    Every copy advances inside its compiled loop; Python runs once per copy and step."""
+    """``num_envs`` independent copies of one world stepped together (Gymnasium's VectorEnv
+    API; an episode that ends is reset at the next step, ``NEXT_STEP`` autoreset).
+
+    One compiled call (``env_advance_many`` in ``usvtrack/sim/loop.py``) advances every copy
+    over its ``frame_skip`` samples and computes all observations; rewards are vectorised.
+    Python runs per step, not per copy, except to reset a copy whose episode ended.
+    """
 
     metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int, scenario: Scenario | str = "paper-I", **kwargs) -> None:
+        from numba.typed import List
+
         self.envs = [TrackingEnv(scenario, **kwargs) for _ in range(int(num_envs))]
         self.num_envs = len(self.envs)
-        self.single_action_space = self.envs[0].action_space
-        self.single_observation_space = self.envs[0].observation_space
+        e = self.envs[0]
+        self.single_action_space = e.action_space
+        self.single_observation_space = e.observation_space
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space,
                                                               self.num_envs)
+        self._List = List
+        self._states = None
+        self._ks = np.zeros(self.num_envs, dtype=np.int64)
+        self._Q = np.zeros((self.num_envs, 2))
         self._done = np.zeros(self.num_envs, dtype=bool)
+        self._obs = np.zeros((self.num_envs, len(OBSERVATION_NAMES)))
+
+    def _take(self, i: int) -> None:
+        env = self.envs[i]
+        self._states[i] = env._state
+        self._ks[i] = env._k
+        self._Q[i] = env._Q
+        self._obs[i] = env._observe()[0]
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         seeds = (seed if isinstance(seed, list) else
                  [None] * self.num_envs if seed is None else
                  [seed + i for i in range(self.num_envs)])
-        obs = [e.reset(seed=s)[0] for e, s in zip(self.envs, seeds, strict=True)]
+        for env, s in zip(self.envs, seeds, strict=True):
+            env.reset(seed=s)
+        self._states = self._List([env._state for env in self.envs])
+        for i in range(self.num_envs):
+            self._take(i)
         self._done[:] = False
-        return np.stack(obs), {}
+        return self._obs.copy(), {}
 
     def step(self, actions):
-        obs, rew, term, trunc = [], [], [], []
-        for i, (env, a) in enumerate(zip(self.envs, np.asarray(actions), strict=True)):
-            if self._done[i]:
-                o, _ = env.reset()
-                r, te, tr = 0.0, False, False
-            else:
-                o, r, te, tr, _ = env.step(a)
-            obs.append(o)
-            rew.append(r)
-            term.append(te)
-            trunc.append(tr)
-        self._done = np.array(term) | np.array(trunc)
-        return (np.stack(obs), np.array(rew), np.array(term), np.array(trunc), {})
+        e = self.envs[0]
+        a = np.clip(np.asarray(actions, dtype=float).reshape(self.num_envs, 2), -1.0, 1.0)
+        taus = a * np.array(e.limits)
+        status = np.zeros(self.num_envs, dtype=np.int64)
+        trans = np.zeros((self.num_envs, 2), dtype=np.int64)
+        A = e._args
+        e._loop.env_advance_many(self._ks, e.frame_skip, self._states, taus, self._Q, A.pv,
+                                 A.pr, A.pd, A.pa, A.pqu, A.pqr, A.pf, A.Ts, A.N, A.bound,
+                                 e.stop_at_bound, self._obs, status, trans)
+        w = e.weights
+        finite = np.isfinite(self._obs).all(axis=1)
+        obs = np.nan_to_num(self._obs, nan=0.0, posinf=1e6, neginf=-1e6)
+        R_n = np.where(finite, np.minimum(np.nan_to_num(obs[:, -1], nan=10.0), 10.0), 10.0)
+        term = (status != int(Status.OK)) | ~finite
+        rew = (-w.error * R_n * R_n - w.effort * (a * a).sum(axis=1)
+               - w.transmissions * trans.sum(axis=1) + w.margin * (1.0 - R_n)
+               - w.failure * term)
+        trunc = ~term & (self._ks >= e.N)
+        for i in np.flatnonzero(self._done):  # NEXT_STEP autoreset: this step resets them
+            self.envs[i].reset()
+            self._take(i)
+            obs[i], rew[i], term[i], trunc[i] = self._obs[i], 0.0, False, False
+        self._done = term | trunc
+        return obs, rew, term, trunc, {}

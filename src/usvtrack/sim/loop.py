@@ -343,6 +343,40 @@ def env_observe(t, xs, pr, pf):
 
 
 @kernel
+def env_observation(t, xs, pr, pf):
+    """The environment's observation at a sample (``usvtrack.envs.OBSERVATION_NAMES``): the
+    position error in the body axes, R_e, the line-of-sight heading error, ν, the reference's
+    rates, b1 and R_n."""
+    ref, eta_nu, track, R_n, psi_e = env_observe(t, xs, pr, pf)
+    c, s = math.cos(eta_nu[2]), math.sin(eta_nu[2])
+    return (c * track[0] + s * track[1], -s * track[0] + c * track[1], track[2], psi_e,
+            eta_nu[3], eta_nu[4], eta_nu[5], ref[3], ref[4], ref[5], track[3], R_n)
+
+
+@kernel
+def env_advance_many(ks, n, states, taus, Q_prev, pv, pr, pd, pa, pqu, pqr, pf, Ts, N, bound,
+                     stop_at_bound, obs, status, trans):
+    """:func:`env_advance` for many copies of one world in one call: copy ``i`` holds
+    ``taus[i]`` over its next ``n`` samples; ``states`` (a typed list), ``ks``, ``Q_prev`` are
+    updated in place; ``obs[i]``, ``status[i]``, ``trans[i]`` receive its observation, status
+    and transmissions."""
+    for i in range(len(states)):
+        k, st, s, _d, Q, tr, _e, _sat = env_advance(
+            ks[i], n, states[i], taus[i, 0], taus[i, 1], (Q_prev[i, 0], Q_prev[i, 1]), pv, pr,
+            pd, pa, pqu, pqr, pf, Ts, N, bound, stop_at_bound)
+        ks[i] = k
+        states[i] = st
+        Q_prev[i, 0] = Q[0]
+        Q_prev[i, 1] = Q[1]
+        status[i] = s
+        trans[i, 0] = tr[0]
+        trans[i, 1] = tr[1]
+        o = env_observation(k * Ts, st[0], pr, pf)
+        for j in range(len(o)):
+            obs[i, j] = o[j]
+
+
+@kernel
 def env_advance(k, n, state, tau_u, tau_r, Q_prev, pv, pr, pd, pa, pqu, pqr, pf, Ts, N, bound,
                 stop_at_bound):
     """Hold the command ``(τ_u, τ_r)`` over samples ``k … k+n−1`` (or to the horizon ``N``):
