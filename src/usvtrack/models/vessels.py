@@ -29,8 +29,8 @@ from ..core.component import Vessel
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
 
-__all__ = ["SupplyParams", "SupplyVessel", "CyberShip2Params", "CyberShip2", "solve_M",
-           "coriolis"]
+__all__ = ["GeneralVessel", "SupplyParams", "SupplyVessel", "CyberShip2Params", "CyberShip2",
+           "solve_M", "coriolis"]
 
 _POS = dict(lo=0.0, lo_open=True)
 _NONNEG = dict(lo=0.0)
@@ -104,7 +104,16 @@ def supply_rhs(c, s, nu, tau, p):
     return xd, yd, psid, ud, vd, rd
 
 
-class SupplyVessel(Vessel):
+class GeneralVessel(Vessel):
+    """Base of the models in the general form: M from the parameters m11, m22, m23, m33."""
+
+    @classmethod
+    def mass_matrix(cls, params: Params) -> np.ndarray:
+        return np.array([[params.m11, 0, 0], [0, params.m22, params.m23],
+                         [0, params.m23, params.m33]])
+
+
+class SupplyVessel(GeneralVessel):
     """The paper's vessel with m23 and the linear off-diagonal damping restored."""
 
     name = "supply"
@@ -113,11 +122,6 @@ class SupplyVessel(Vessel):
     params_class = SupplyParams
     kernels = {"rhs": supply_rhs}
     equation = "M nu' + C(nu) nu + D(nu) nu = tau (Fossen 2011)"
-
-    @classmethod
-    def mass_matrix(cls, params: SupplyParams) -> np.ndarray:
-        return np.array([[params.m11, 0, 0], [0, params.m22, params.m23],
-                         [0, params.m23, params.m33]])
 
     @classmethod
     def damping_matrix(cls, params: SupplyParams, nu) -> np.ndarray:
@@ -178,7 +182,7 @@ def cybership2_rhs(c, s, nu, tau, p):
     return xd, yd, psid, ud, vd, rd
 
 
-class CyberShip2(Vessel):
+class CyberShip2(GeneralVessel):
     """CyberShip II (NTNU), 1:70 model of a supply ship."""
 
     name = "cybership2"
@@ -187,11 +191,6 @@ class CyberShip2(Vessel):
     params_class = CyberShip2Params
     kernels = {"rhs": cybership2_rhs}
     equation = "M nu' + C(nu) nu + D(nu) nu = tau (Skjetne et al. 2004)"
-
-    @classmethod
-    def mass_matrix(cls, params: CyberShip2Params) -> np.ndarray:
-        return np.array([[params.m11, 0, 0], [0, params.m22, params.m23],
-                         [0, params.m23, params.m33]])
 
     @classmethod
     def damping_matrix(cls, params: CyberShip2Params, nu) -> np.ndarray:
