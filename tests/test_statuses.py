@@ -75,3 +75,15 @@ def test_divergence_is_judged_on_the_applied_forces():
     sat = s.replace(actuator=s.actuator.replace(tau_u_max=1.0, tau_r_max=0.3))
     r = usvtrack.simulate(sat)
     assert r.status == "ok" and r.summary["saturated_s_u"] > 0
+
+
+def test_warnings_count_each_case_once_per_kind():
+    import json
+
+    import pandas as pd
+
+    from usvtrack.studies.sweep import warning_counts
+
+    both = json.dumps(["chattering: tau_u …", "chattering: tau_r …"])
+    df = pd.DataFrame({"case_id": ["c0", "c1", "c2"], "warnings": [both, "[]", None]})
+    assert warning_counts(df) == {"chattering": ["c0"]}

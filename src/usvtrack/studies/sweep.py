@@ -663,8 +663,10 @@ def warning_counts(df) -> dict[str, list[str]]:
     if "warnings" not in df.columns:
         return out
     for cid, w in zip(df["case_id"], df["warnings"], strict=True):
-        for text in json.loads(w) if isinstance(w, str) and w else []:
-            out.setdefault(text.split(":")[0], []).append(cid)
+        kinds = {text.split(":")[0] for text in (json.loads(w) if isinstance(w, str) and w
+                                                 else [])}
+        for kind in sorted(kinds):  # a case counts once per kind of warning
+            out.setdefault(kind, []).append(cid)
     return out
 
 
