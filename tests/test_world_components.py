@@ -71,3 +71,22 @@ def test_gauss_markov_is_seeded_and_batch_invariant():
     batch = usvtrack.simulate_batch(cases, workers=2, chunk_size=1)
     for x, y in zip(alone, batch, strict=True):
         assert x["final_R_e"] == y["final_R_e"] and x["effort_u"] == y["effort_u"]
+
+
+def test_a_sweep_varies_the_vessel_model_and_the_reference(tmp_path):
+    from usvtrack.studies.sweep import open_store, report, run_study
+
+    p = tmp_path / "s.toml"
+    p.write_text('[study]\nbase = "paper-I"\n[set]\n"simulation.T" = 5.0\n[[vary]]\n'
+                 'field = "vessel.model"\nvalues = ["paper", "cybership2"]\n[[vary]]\n'
+                 'field = "reference.kind"\nvalues = ["target", "circle"]\n')
+    run_study(p, tmp_path / "o", workers=1, progress=False)
+    with open_store(tmp_path / "o") as store:
+        df, study = store.frame(), store.study
+    assert list(df["vessel.model"]) == ["paper", "paper", "cybership2", "cybership2"]
+    for k in range(4):
+        cfg = study.case(k)[0]
+        assert cfg.component_name("vessel") == df["vessel.model"][k]
+        assert cfg.component_name("reference") == df["reference.kind"][k]
+        assert usvtrack.simulate(cfg).summary["max_R_n"] == df["max_R_n"][k]
+    assert "### By vessel.model" in report(tmp_path / "o").read_text()
