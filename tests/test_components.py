@@ -203,7 +203,9 @@ def test_disturbance_stages_are_the_forces_at_the_stage_times(comp):
     for k in range(100):
         t = 3.7 * k
         w = comp.kernels["stages"](t, h, st, p)
-        assert len(w) == 3 and all(len(x) == 3 and all(map(math.isfinite, x)) for x in w)
+        n = len(comp.signal_names)  # forces, and the current where the component has one
+        assert n in (3, 5) and comp.signal_names[:3] == ("tau_wu", "tau_wv", "tau_wr")
+        assert len(w) == 3 and all(len(x) == n and all(map(math.isfinite, x)) for x in w)
         later = comp.kernels["stages"](t + h, h, st, p)[0]
         np.testing.assert_allclose(w[2], later, atol=1e-12)
         st = comp.kernels["update"](t, h, st, p)

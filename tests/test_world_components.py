@@ -90,3 +90,29 @@ def test_a_sweep_varies_the_vessel_model_and_the_reference(tmp_path):
         assert cfg.component_name("reference") == df["reference.kind"][k]
         assert usvtrack.simulate(cfg).summary["max_R_n"] == df["max_R_n"][k]
     assert "### By vessel.model" in report(tmp_path / "o").read_text()
+
+
+@pytest.mark.parametrize("model", list(usvtrack.components()["vessel"]))
+def test_a_vessel_drifts_with_the_current(model):
+    """No forces and ν(0) = ν_c: the relative velocity is zero, so the vessel moves exactly
+    with the current, x(t) = x0 + V_cx t (Fossen 2011, §10.3)."""
+    V, beta = 0.2, 1.0
+    s = _open_loop().set("vessel.model", model).set("disturbance.kind", "current")
+    s = s.replace(disturbance=s.disturbance.replace(V=V, beta=beta),
+                  initial=s.initial.replace(u=V * math.cos(beta), v=V * math.sin(beta)),
+                  simulation=s.simulation.replace(T=60.0, Ts=0.01))
+    r = usvtrack.simulate(s)
+    assert r["x"][-1] == pytest.approx(V * math.cos(beta) * 60.0, abs=1e-9)
+    assert r["y"][-1] == pytest.approx(V * math.sin(beta) * 60.0, abs=1e-9)
+    assert r["V_cx"][0] == pytest.approx(V * math.cos(beta))
+
+
+@pytest.mark.parametrize("model", list(usvtrack.components()["vessel"]))
+def test_a_vessel_at_rest_is_carried_up_to_the_current(model):
+    """From rest, damping on the relative velocity accelerates the vessel towards ν_c."""
+    s = _open_loop().set("vessel.model", model).set("disturbance.kind", "current")
+    s = s.replace(disturbance=s.disturbance.replace(V=0.3, beta=0.0),
+                  simulation=s.simulation.replace(T=600.0, Ts=0.05))
+    r = usvtrack.simulate(s)
+    speed = np.hypot(np.gradient(r["x"], r.t), np.gradient(r["y"], r.t))
+    assert speed[-1] == pytest.approx(0.3, rel=0.05) and speed[0] < 0.01

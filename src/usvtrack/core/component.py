@@ -93,9 +93,11 @@ class Vessel(Component):
     """A 3-DOF vessel model. State ``(x, y, ψ, u, v, r)``: pose η in the earth frame, body
     velocities ν.
 
-    Kernel ``rhs(c, s, nu, tau, p) -> state_dot`` (6-tuple): ``c, s = cos ψ, sin ψ`` (the
-    integrator supplies them), ``nu = (u, v, r)``, ``tau = (X, Y, N)`` the total generalized
-    forces (commands plus disturbance). Models return derivatives only.
+    Kernel ``rhs(c, s, nu, tau, current, p) -> state_dot`` (6-tuple): ``c, s = cos ψ, sin ψ``
+    (the integrator supplies them), ``nu = (u, v, r)``, ``tau = (X, Y, N)`` the total
+    generalized forces (commands plus disturbance), ``current = (V_cx, V_cy)`` an irrotational
+    earth-frame current entering through the relative velocity ``ν_r = ν − R(ψ)ᵀV_c`` (Fossen
+    2011, §10.3). Models return derivatives only.
     """
 
     kind = "vessel"
@@ -121,11 +123,13 @@ class Vessel(Component):
         return float(M[0, 0]), float(M[1, 1]), float(M[2, 2])
 
     @classmethod
-    def rhs(cls, t: float, state, forces, params: Params) -> np.ndarray:
-        """Vessel derivative ``f(t, state, input, params) -> state_dot`` (NumPy in and out)."""
+    def rhs(cls, t: float, state, forces, params: Params, current=(0.0, 0.0)) -> np.ndarray:
+        """Vessel derivative ``f(t, state, input, params) -> state_dot`` (NumPy in and out);
+        ``current`` is the earth-frame ``(V_cx, V_cy)``."""
         x = [float(v) for v in state]
         return np.array(cls.kernels["rhs"](np.cos(x[2]), np.sin(x[2]), (x[3], x[4], x[5]),
                                            tuple(float(f) for f in forces),
+                                           tuple(float(v) for v in current),
                                            params.kernel_params()))
 
     @classmethod
@@ -157,11 +161,13 @@ class Reference(Component):
 
 
 class Disturbance(Component):
-    """Environmental forces ``(τ_wu, τ_wv, τ_wr)`` in the body axes, advanced once per control
+    """Environmental forces ``(τ_wu, τ_wv, τ_wr)`` in the body axes — and, for a disturbance
+    that declares the signals ``V_cx, V_cy``, an earth-frame current — advanced once per control
     sample (its state, if any, is discrete).
 
     Kernels: ``init(p) -> state``; ``update(t, Ts, state, p) -> state`` (once per sample);
-    ``stages(t, h, state, p) -> (w(t), w(t + h/2), w(t + h))``, the forces at the RK4 stage times.
+    ``stages(t, h, state, p) -> (w(t), w(t + h/2), w(t + h))``, the forces (3-tuples, or
+    5-tuples ending with the current) at the RK4 stage times.
     """
 
     kind = "disturbance"

@@ -32,7 +32,8 @@ import numba
 from numba import njit
 from numba.extending import overload
 
-__all__ = ["kernel", "cache_dir", "source_hash", "all_finite", "store", "PACKAGE_ROOT"]
+__all__ = ["kernel", "cache_dir", "source_hash", "all_finite", "store", "current_of",
+           "PACKAGE_ROOT"]
 
 #: the ``usvtrack`` package directory
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
@@ -109,6 +110,19 @@ def _all_finite(values):
         return ok
 
     return impl
+
+
+def current_of(w):  # pragma: no cover - replaced by the overload in compiled code
+    """The earth-frame current ``(V_cx, V_cy)`` of a disturbance's stage output: its 4th and
+    5th values, or ``(0, 0)`` for a disturbance of forces alone (3 values)."""
+    return (w[3], w[4]) if len(w) == 5 else (0.0, 0.0)
+
+
+@overload(current_of)
+def _current_of(w):
+    if len(w) == 5:
+        return lambda w: (w[3], w[4])
+    return lambda w: (0.0, 0.0)
 
 
 def store(rec, row, off, values):  # pragma: no cover - replaced by the overload

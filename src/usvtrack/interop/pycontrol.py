@@ -62,7 +62,8 @@ def to_nlsys(model: Scenario | Params | str, name: str | None = None) -> Any:
     def updfcn(t, x, u, _params=None):
         psi = float(x[2])
         d = rhs(np.cos(psi), np.sin(psi), (float(x[3]), float(x[4]), float(x[5])),
-                (float(u[0]) + float(u[2]), float(u[3]), float(u[1]) + float(u[4])), p)
+                (float(u[0]) + float(u[2]), float(u[3]), float(u[1]) + float(u[4])), (0.0, 0.0),
+                p)
         return np.array(d)
 
     return control.nlsys(updfcn, None, inputs=list(INPUTS), outputs=list(STATES),

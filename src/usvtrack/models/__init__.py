@@ -5,6 +5,7 @@ One registry per kind; a new component is one module here plus its registry line
 
 from ..core.component import Actuator, Disturbance, Reference, Registry, Vessel
 from .actuator import Saturation
+from .current import Current
 from .disturbance import NoDisturbance, Sinusoid
 from .gauss_markov import GaussMarkov
 from .rate_limit import RateLimited
@@ -29,6 +30,7 @@ DISTURBANCES = Registry(Disturbance, "kind")
 DISTURBANCES.add(Sinusoid)
 DISTURBANCES.add(NoDisturbance)
 DISTURBANCES.add(GaussMarkov)
+DISTURBANCES.add(Current)
 
 ACTUATORS = Registry(Actuator, "kind")
 ACTUATORS.add(Saturation)

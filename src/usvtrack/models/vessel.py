@@ -49,27 +49,34 @@ class VesselParams(Params):
 
 
 @kernel
-def paper_rhs(c, s, nu, tau, p):
+def paper_rhs(c, s, nu, tau, current, p):
     """Right-hand side of (1)–(2); returns ``(ẋ, ẏ, ψ̇, u̇, v̇, ṙ)``.
 
-    ``c, s = cos ψ, sin ψ``; ``nu = (u, v, r)``; ``tau = (X, Y, N)``; ``p`` is the kernel
-    parameter tuple of :class:`VesselParams`.
+    ``c, s = cos ψ, sin ψ``; ``nu = (u, v, r)``; ``tau = (X, Y, N)``; ``current = (V_cx,
+    V_cy)`` an irrotational earth-frame current, entering through the relative velocity
+    ``ν_r = ν − ν_c`` (Fossen 2011, §10.3; zero in the paper); ``p`` is the kernel parameter
+    tuple of :class:`VesselParams`.
     """
     u, v, r = nu
     X, Y, N = tau
+    u_c = c * current[0] + s * current[1]  # ν_c = R(ψ)ᵀ V_c
+    v_c = c * current[1] - s * current[0]
+    ur = u - u_c
+    vr = v - v_c
     m11 = p[M11]
     m22 = p[M22]
     m33 = p[M33]
-    # (3): f_u = (d_u u + d_u2 |u| u + d_u3 |u|^2 u) / m11, likewise f_v, f_r
-    fu = (p[DU] + p[DU2] * abs(u) + p[DU3] * u * u) * u / m11
-    fv = (p[DV] + p[DV2] * abs(v) + p[DV3] * v * v) * v / m22
+    # (3): f_u = (d_u u + d_u2 |u| u + d_u3 |u|^2 u) / m11, likewise f_v, f_r (on ν_r)
+    fu = (p[DU] + p[DU2] * abs(ur) + p[DU3] * ur * ur) * ur / m11
+    fv = (p[DV] + p[DV2] * abs(vr) + p[DV3] * vr * vr) * vr / m22
     fr = (p[DR] + p[DR2] * abs(r) + p[DR3] * r * r) * r / m33
     x_dot = u * c - v * s  # (1)
     y_dot = u * s + v * c
     psi_dot = r
-    u_dot = (m22 / m11) * v * r - fu + X / m11  # (2)
-    v_dot = -(m11 / m22) * u * r - fv + Y / m22
-    r_dot = ((m11 - m22) / m33) * u * v - fr + N / m33
+    # (2) on ν_r, plus ν̇_c = (r v_c, −r u_c, 0) of a current constant in the earth frame
+    u_dot = (m22 / m11) * vr * r - fu + X / m11 + r * v_c
+    v_dot = -(m11 / m22) * ur * r - fv + Y / m22 - r * u_c
+    r_dot = ((m11 - m22) / m33) * ur * vr - fr + N / m33
     return x_dot, y_dot, psi_dot, u_dot, v_dot, r_dot
 
 

@@ -90,9 +90,20 @@ class SupplyParams(Params):
 
 
 @kernel
-def supply_rhs(c, s, nu, tau, p):
-    """(1) and ``M ν̇ = τ − C(ν)ν − D(ν)ν`` of the supply vessel; returns the 6 derivatives."""
-    u, v, r = nu
+def relative(c, s, nu, current):
+    """``ν_r = ν − R(ψ)ᵀ V_c`` and ``ν_c`` of an earth-frame current ``V_c``."""
+    u_c = c * current[0] + s * current[1]
+    v_c = c * current[1] - s * current[0]
+    return nu[0] - u_c, nu[1] - v_c, u_c, v_c
+
+
+@kernel
+def supply_rhs(c, s, nu, tau, current, p):
+    """(1) and ``M ν̇_r = τ − C(ν_r)ν_r − D(ν_r)ν_r`` of the supply vessel (Fossen 2011,
+    §10.3: an irrotational current enters through the relative velocity); returns the 6
+    derivatives of ``(η, ν)``."""
+    abs_u, abs_v, r = nu
+    u, v, u_c, v_c = relative(c, s, nu, current)
     m11, m22, m23, m33 = p[0], p[1], p[2], p[3]
     du = (p[4] + p[5] * abs(u) + p[6] * u * u) * u
     dv = (p[7] + p[8] * abs(v) + p[9] * v * v) * v + p[13] * r
@@ -100,8 +111,8 @@ def supply_rhs(c, s, nu, tau, p):
     cu, cv, cr = coriolis(m11, m22, m23, u, v, r)
     ud, vd, rd = solve_M(m11, m22, m23, m33, tau[0] - cu - du, tau[1] - cv - dv,
                          tau[2] - cr - dr)
-    xd, yd, psid = _kinematics(c, s, u, v, r)
-    return xd, yd, psid, ud, vd, rd
+    xd, yd, psid = _kinematics(c, s, abs_u, abs_v, r)
+    return xd, yd, psid, ud + r * v_c, vd - r * u_c, rd
 
 
 class GeneralVessel(Vessel):
@@ -165,9 +176,11 @@ class CyberShip2Params(Params):
 
 
 @kernel
-def cybership2_rhs(c, s, nu, tau, p):
-    """(1) and ``M ν̇ = τ − C(ν)ν − D(ν)ν`` of CyberShip II; returns the 6 derivatives."""
-    u, v, r = nu
+def cybership2_rhs(c, s, nu, tau, current, p):
+    """(1) and ``M ν̇_r = τ − C(ν_r)ν_r − D(ν_r)ν_r`` of CyberShip II (the current through the
+    relative velocity, as for :func:`supply_rhs`); returns the 6 derivatives."""
+    abs_u, abs_v, r = nu
+    u, v, u_c, v_c = relative(c, s, nu, current)
     m11, m22, m23, m33 = p[0], p[1], p[2], p[3]
     av, ar = abs(v), abs(r)
     d11 = p[4] + p[5] * abs(u) + p[6] * u * u
@@ -178,8 +191,8 @@ def cybership2_rhs(c, s, nu, tau, p):
     cu, cv, cr = coriolis(m11, m22, m23, u, v, r)
     ud, vd, rd = solve_M(m11, m22, m23, m33, tau[0] - cu - d11 * u,
                          tau[1] - cv - d22 * v - d23 * r, tau[2] - cr - d32 * v - d33 * r)
-    xd, yd, psid = _kinematics(c, s, u, v, r)
-    return xd, yd, psid, ud, vd, rd
+    xd, yd, psid = _kinematics(c, s, abs_u, abs_v, r)
+    return xd, yd, psid, ud + r * v_c, vd - r * u_c, rd
 
 
 class CyberShip2(GeneralVessel):

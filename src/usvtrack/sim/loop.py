@@ -20,7 +20,7 @@ import math
 from usvtrack.control.funnel import performance_bound
 from usvtrack.control.paper import paper_init, paper_step
 from usvtrack.control.quantizer import quantizer_init, quantizer_step
-from usvtrack.core.jit import all_finite, kernel, store
+from usvtrack.core.jit import all_finite, current_of, kernel, store
 from usvtrack.core.status import (
     D_BOUND,
     D_EST,
@@ -84,9 +84,10 @@ controller_step = paper_step
 @kernel
 def _stage(t, xs, c, s, c_d, s_d, tau_u, tau_r, w, pv, pr):
     """Derivative of the integrated state ``xs = (x, y, ψ, u, v, r, η_d)``: the vessel under the
-    held commands plus the disturbance ``w``, then the reference's ``η̇_d``. ``c, s`` and
-    ``c_d, s_d`` are the cosines and sines of ψ and of ``η_d[2]``."""
-    d = vessel_rhs(c, s, (xs[3], xs[4], xs[5]), (tau_u + w[0], w[1], tau_r + w[2]), pv)
+    held commands plus the disturbance's forces and current ``w``, then the reference's
+    ``η̇_d``. ``c, s`` and ``c_d, s_d`` are the cosines and sines of ψ and of ``η_d[2]``."""
+    d = vessel_rhs(c, s, (xs[3], xs[4], xs[5]), (tau_u + w[0], w[1], tau_r + w[2]),
+                   current_of(w), pv)
     g = reference_rhs(t, c_d, s_d, (xs[6], xs[7], xs[8]), pr)
     return (d[0], d[1], d[2], d[3], d[4], d[5], g[0], g[1], g[2])
 
