@@ -116,3 +116,25 @@ def test_a_vessel_at_rest_is_carried_up_to_the_current(model):
     r = usvtrack.simulate(s)
     speed = np.hypot(np.gradient(r["x"], r.t), np.gradient(r["y"], r.t))
     assert speed[-1] == pytest.approx(0.3, rel=0.05) and speed[0] < 0.01
+
+
+def test_jonswap_waves_carry_the_sea_states_energy():
+    """The discretised spectrum holds m0 = Hs^2/16 (to the band's and A_gamma's accuracy), its
+    peak is at omega_p, and the mean drift force is K times the elevation's variance."""
+    from usvtrack.models.waves import WavesParams, jonswap
+
+    p = WavesParams(Hs=2.0, Tp=8.0, gamma=3.3, K_u=0.05, n=60, seed=5)
+    a = p.components()[:, 0]
+    m0 = (a * a).sum() / 2
+    assert m0 == pytest.approx(2.0 ** 2 / 16, rel=0.05)
+    w = np.linspace(0.3, 2.0, 20001)
+    assert w[np.argmax(jonswap(w, 2.0, 8.0, 3.3))] == pytest.approx(2 * math.pi / 8.0, rel=0.01)
+    s = _open_loop().replace(disturbance=p)
+    s = s.replace(simulation=s.simulation.replace(T=4000.0, Ts=0.1))
+    r = usvtrack.simulate(s)
+    assert r["tau_wu"].mean() == pytest.approx(0.05 * m0, rel=0.1)
+    assert (r["tau_wu"] >= 0).all() and r["tau_wr"].max() > 0
+    again = usvtrack.simulate(s)
+    np.testing.assert_array_equal(r["tau_wu"], again["tau_wu"])
+    other = s.replace(disturbance=p.replace(seed=6))
+    assert not np.array_equal(r["tau_wu"][:100], usvtrack.simulate(other)["tau_wu"][:100])

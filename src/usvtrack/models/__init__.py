@@ -13,6 +13,7 @@ from .reference import VirtualTarget
 from .references import Circle, CsvTrajectory, Lemniscate, Line, SinusoidPath, Waypoints
 from .vessel import PaperVessel
 from .vessels import CyberShip2, SupplyVessel
+from .waves import Waves
 
 __all__ = ["VESSELS", "REFERENCES", "DISTURBANCES", "ACTUATORS"]
 
@@ -31,6 +32,7 @@ DISTURBANCES.add(Sinusoid)
 DISTURBANCES.add(NoDisturbance)
 DISTURBANCES.add(GaussMarkov)
 DISTURBANCES.add(Current)
+DISTURBANCES.add(Waves)
 
 ACTUATORS = Registry(Actuator, "kind")
 ACTUATORS.add(Saturation)
