@@ -49,6 +49,15 @@ class VesselParams(Params):
 
 
 @kernel
+def relative(c, s, nu, current):
+    """``(u_r, v_r, u_c, v_c)``: the relative velocity ``ν_r = ν − ν_c`` and the body-frame
+    current ``ν_c = R(ψ)ᵀ V_c`` of an earth-frame current ``V_c`` (Fossen 2011, §10.3)."""
+    u_c = c * current[0] + s * current[1]
+    v_c = c * current[1] - s * current[0]
+    return nu[0] - u_c, nu[1] - v_c, u_c, v_c
+
+
+@kernel
 def paper_rhs(c, s, nu, tau, current, p):
     """Right-hand side of (1)–(2); returns ``(ẋ, ẏ, ψ̇, u̇, v̇, ṙ)``.
 
@@ -59,10 +68,7 @@ def paper_rhs(c, s, nu, tau, current, p):
     """
     u, v, r = nu
     X, Y, N = tau
-    u_c = c * current[0] + s * current[1]  # ν_c = R(ψ)ᵀ V_c
-    v_c = c * current[1] - s * current[0]
-    ur = u - u_c
-    vr = v - v_c
+    ur, vr, u_c, v_c = relative(c, s, nu, current)
     m11 = p[M11]
     m22 = p[M22]
     m33 = p[M33]

@@ -28,12 +28,28 @@ import numpy as np
 from ..core.component import Vessel
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
+from .vessel import (
+    DR,
+    DR2,
+    DR3,
+    DU,
+    DU2,
+    DU3,
+    DV,
+    DV2,
+    DV3,
+    M11,
+    M22,
+    M33,
+    PaperVessel,
+    VesselParams,
+    relative,
+)
 
 __all__ = ["GeneralVessel", "SupplyParams", "SupplyVessel", "CyberShip2Params", "CyberShip2",
            "solve_M", "coriolis"]
 
 _POS = dict(lo=0.0, lo_open=True)
-_NONNEG = dict(lo=0.0)
 
 
 @kernel
@@ -62,39 +78,20 @@ def _check_M(section: str, m22: float, m23: float, m33: float) -> None:
 
 
 @dataclass(frozen=True)
-class SupplyParams(Params):
-    """The paper's Table 1 plus the supply vessel's off-diagonal inertia and damping."""
+class SupplyParams(VesselParams):
+    """The paper's Table 1 (:class:`~usvtrack.models.vessel.VesselParams`) plus the supply
+    vessel's off-diagonal inertia and damping."""
 
-    section = "vessel"
-    m11: float = param(1.1274, **_POS, doc="surge inertia incl. added mass")
-    m22: float = param(1.8902, **_POS, doc="sway inertia incl. added mass")
     m23: float = param(-0.0744, doc="sway-yaw coupling inertia (m23^2 < m22 m33)")
-    m33: float = param(0.1278, **_POS, doc="yaw inertia incl. added inertia")
-    d_u: float = param(0.0358, **_NONNEG, doc="linear surge damping")
-    d_u2: float = param(0.0179, **_NONNEG, doc="quadratic surge damping (|u| u)")
-    d_u3: float = param(0.00895, **_NONNEG, doc="cubic surge damping (|u|^2 u)")
-    d_v: float = param(0.1183, **_NONNEG, doc="linear sway damping")
-    d_v2: float = param(0.05915, **_NONNEG, doc="quadratic sway damping")
-    d_v3: float = param(0.029575, **_NONNEG, doc="cubic sway damping")
-    d_r: float = param(0.0308, **_NONNEG, doc="linear yaw damping")
-    d_r2: float = param(0.0154, **_NONNEG, doc="quadratic yaw damping")
-    d_r3: float = param(0.0077, **_NONNEG, doc="cubic yaw damping")
     d23: float = param(-0.0124, doc="linear sway force from yaw rate (D[1][2])")
     d32: float = param(-0.0041, doc="linear yaw moment from sway (D[2][1])")
 
     def validate(self) -> None:
         _check_M("vessel", self.m22, self.m23, self.m33)
 
-    def to_array(self) -> np.ndarray:
-        return np.array([getattr(self, n) for n in self.field_names()], dtype=np.float64)
 
-
-@kernel
-def relative(c, s, nu, current):
-    """``ν_r = ν − R(ψ)ᵀ V_c`` and ``ν_c`` of an earth-frame current ``V_c``."""
-    u_c = c * current[0] + s * current[1]
-    v_c = c * current[1] - s * current[0]
-    return nu[0] - u_c, nu[1] - v_c, u_c, v_c
+#: kernel layout of SupplyParams: the paper's 12 (M11 … DR3), then these
+M23, D23, D32 = 12, 13, 14
 
 
 @kernel
@@ -104,10 +101,10 @@ def supply_rhs(c, s, nu, tau, current, p):
     derivatives of ``(η, ν)``."""
     abs_u, abs_v, r = nu
     u, v, u_c, v_c = relative(c, s, nu, current)
-    m11, m22, m23, m33 = p[0], p[1], p[2], p[3]
-    du = (p[4] + p[5] * abs(u) + p[6] * u * u) * u
-    dv = (p[7] + p[8] * abs(v) + p[9] * v * v) * v + p[13] * r
-    dr = p[14] * v + (p[10] + p[11] * abs(r) + p[12] * r * r) * r
+    m11, m22, m23, m33 = p[M11], p[M22], p[M23], p[M33]
+    du = (p[DU] + p[DU2] * abs(u) + p[DU3] * u * u) * u
+    dv = (p[DV] + p[DV2] * abs(v) + p[DV3] * v * v) * v + p[D23] * r
+    dr = p[D32] * v + (p[DR] + p[DR2] * abs(r) + p[DR3] * r * r) * r
     cu, cv, cr = coriolis(m11, m22, m23, u, v, r)
     ud, vd, rd = solve_M(m11, m22, m23, m33, tau[0] - cu - du, tau[1] - cv - dv,
                          tau[2] - cr - dr)
@@ -136,11 +133,11 @@ class SupplyVessel(GeneralVessel):
 
     @classmethod
     def damping_matrix(cls, params: SupplyParams, nu) -> np.ndarray:
-        """D(ν), written out as a matrix (a second formulation of the kernel's D(ν)ν)."""
-        p, (u, v, r) = params, nu
-        return np.array([[p.d_u + p.d_u2 * abs(u) + p.d_u3 * u * u, 0, 0],
-                         [0, p.d_v + p.d_v2 * abs(v) + p.d_v3 * v * v, p.d23],
-                         [0, p.d32, p.d_r + p.d_r2 * abs(r) + p.d_r3 * r * r]])
+        """D(ν), written out as a matrix: the paper's diagonal plus d23, d32 (a second
+        formulation of the kernel's D(ν)ν)."""
+        D = PaperVessel.damping_matrix(params, nu)
+        D[1, 2], D[2, 1] = params.d23, params.d32
+        return D
 
 
 @dataclass(frozen=True)
