@@ -1,13 +1,15 @@
 """usvtrack benchmarks: speed and memory of single runs and batches, measured, never assumed.
 
-    python benchmarks/bench.py                 # full table (about 2 minutes on 2 cores)
-    python benchmarks/bench.py --quick         # smaller batches
+    python benchmarks/bench.py                 # full table (about 4 minutes on 2 cores)
+    python benchmarks/bench.py --quick         # smaller batches and study
     python benchmarks/bench.py --save b.json   # keep the numbers
     python benchmarks/bench.py --baseline b.json   # add a column comparing with saved numbers
 
 Every speed is also given as a ratio to the plain pure-Python reference of the same per-sample
-equations (``reference.py``), timed in the same run on the same machine. Batches run in fresh
-processes so that their peak memory (this process and its workers) is their own.
+equations (``reference.py``), timed in the same run on the same machine. Batches and studies
+run in fresh processes so that their peak memory (this process and its workers) is their own;
+each is also run the way 0.2 ran it (case by case) in the same run, for the ratio. A study's
+rate counts the run, not its validation before it (printed beside it).
 """
 
 from __future__ import annotations
@@ -81,15 +83,40 @@ def batch_configs(n: int, T: float, seed: int = 0):
     return out
 
 
-def child_batch(n: int, T: float, workers: int | None) -> None:
-    """Run one batch and print its timing and peak memory as JSON (runs in a fresh process)."""
+def _per_case(cfgs, workers: int | None) -> list:
+    """The batch path before compiled rows (0.2): one Python call of the kernel per case, in
+    chunks of 16 over a pool of worker processes."""
+    from usvtrack.sim.batch import process_pool, run_summary
+
+    workers = workers or os.cpu_count() or 1
+    if workers == 1:
+        return [run_summary(c) for c in cfgs]
+    chunks = [cfgs[i:i + 16] for i in range(0, len(cfgs), 16)]
+    with process_pool(workers) as pool:
+        return [s for part in pool.map(_summaries, chunks) for s in part]
+
+
+def _summaries(chunk) -> list:
+    from usvtrack.sim.batch import run_summary
+
+    return [run_summary(c) for c in chunk]
+
+
+def child_batch(n: int, T: float, workers: int | None, mode: str = "rows") -> None:
+    """Run one batch and print its timing and peak memory as JSON (runs in a fresh process).
+    ``mode``: ``rows`` (simulate_batch: compiled calls over array rows) or ``per-case``."""
     import usvtrack
 
     cfgs = batch_configs(n, T)
-    usvtrack.simulate(cfgs[0].replace(simulation=cfgs[0].simulation.replace(T=0.01)))  # load
+    warm = cfgs[0].replace(simulation=cfgs[0].simulation.replace(T=0.01))
+    usvtrack.simulate_batch([warm], workers=1)  # load both kernels
+    usvtrack.simulate(warm)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0 = time.perf_counter()
-    summaries = usvtrack.simulate_batch(cfgs, workers=workers)
+    if mode == "rows":
+        summaries = usvtrack.simulate_batch(cfgs, workers=workers)
+    else:
+        summaries = _per_case(cfgs, workers)
     dt = time.perf_counter() - t0
     steps = sum(s["samples"] for s in summaries)
     print(json.dumps({
@@ -99,6 +126,83 @@ def child_batch(n: int, T: float, workers: int | None) -> None:
         "rss_children_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
         "ok": sum(s["status"] == "ok" for s in summaries),
     }))
+
+
+STUDY = """
+[study]
+name = "short-{n}"
+base = "paper-I"
+seed = 20261213
+replicates = {n}
+[set]
+"simulation.T" = {T}
+[[vary]]
+polar = {{ distance = [0.5, 25.0], bearing = [-3.1416, 3.1416], heading = [-1.0472, 1.0472] }}
+[[vary]]
+field = "initial.u"
+uniform = [-0.5, 0.5]
+[[vary]]
+field = "disturbance.k_d"
+uniform = [0.0, 0.05]
+[[vary]]
+field = "quantizer.u.delta"
+uniform = [0.005, 0.2]
+[[vary]]
+field = "quantizer.r.delta"
+uniform = [0.005, 0.2]
+"""
+
+
+def child_study(n: int, T: float, workers: int | None, arrays: bool) -> None:
+    """Run one study of ``n`` cases of horizon ``T`` (the Monte Carlo around Scenario I) into a
+    temporary store and print its timing and peak memory as JSON (in a fresh process)."""
+    from usvtrack.studies.study import loads_study
+    from usvtrack.studies.sweep import run_study
+
+    with tempfile.TemporaryDirectory() as tmp:
+        warm = loads_study(STUDY.format(n=4, T=T), tmp)
+        run_study(warm, Path(tmp) / "warm", workers=1, progress=False, arrays=arrays)
+        rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        t0 = time.perf_counter()
+        study = loads_study(STUDY.format(n=n, T=T), tmp)  # validated: see Study.validate
+        t1 = time.perf_counter()
+        res = run_study(study, Path(tmp) / "out", workers=workers, progress=False,
+                        arrays=arrays)
+        dt = time.perf_counter() - t1
+    print(json.dumps({
+        "cases": n, "seconds": dt, "validation_s": t1 - t0, "finished": res["finished"],
+        "rss_self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "rss_before_mb": rss0 / 1024,
+        "rss_children_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+    }))
+
+
+def paper_time() -> dict:
+    """``usvtrack paper`` with a warm cache (run twice, the second timed): wall time and its
+    own split line."""
+    exe = Path(sys.executable).with_name("usvtrack")
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([str(exe), "paper", "--out", f"{tmp}/a"], capture_output=True, check=True)
+        t0 = time.perf_counter()
+        out = subprocess.run([str(exe), "paper", "--out", f"{tmp}/b"], capture_output=True,
+                             text=True, check=True).stdout
+        wall = time.perf_counter() - t0
+    split = next((ln for ln in out.splitlines() if ln.startswith("time:")), "")
+    return {"value": wall, "unit": "s", "split": split}
+
+
+def machine() -> str:
+    """The machine's name, CPU and the versions that matter."""
+    import numba
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            cpu = next(ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return (f"{platform.node()}: {cpu}, {os.cpu_count()} CPUs, Python "
+            f"{platform.python_version()}, numba {numba.__version__}")
 
 
 def single_run(reps: int = 11) -> dict:
@@ -129,6 +233,13 @@ def reference_speed(n_steps: int = 20000) -> float:
     return n_steps / statistics.median(times)
 
 
+def _child(extra: list[str], mode: str, args) -> dict:
+    cmd = [sys.executable, __file__, *extra, "--mode", mode]
+    if args.workers:
+        cmd += ["--workers", str(args.workers)]
+    return json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="batches of 1, 100, 1000")
@@ -137,15 +248,21 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=None, help="batch workers (default: all)")
     ap.add_argument("--save", help="write the numbers as JSON")
     ap.add_argument("--baseline", help="JSON of an earlier run to compare with")
+    ap.add_argument("--study-T", type=float, default=0.5,
+                    help="horizon of each study case [s] (default 0.5, Ts = 0.001)")
     ap.add_argument("--child-batch", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--child-study", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--mode", default="rows", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child_batch is not None:
-        child_batch(args.child_batch, args.batch_T, args.workers)
+        child_batch(args.child_batch, args.batch_T, args.workers, args.mode)
+        return 0
+    if args.child_study is not None:
+        child_study(args.child_study, args.study_T, args.workers, args.mode == "rows")
         return 0
 
     res: dict[str, dict] = {}
-    print(f"machine: {platform.machine()}, {os.cpu_count()} CPUs, Python "
-          f"{platform.python_version()}", flush=True)
+    print(f"machine: {machine()}", flush=True)
     ref = reference_speed()
     res["reference"] = {"value": ref, "unit": "steps/s"}
     res["import"] = {"value": import_time(), "unit": "s"}
@@ -162,14 +279,20 @@ def main() -> int:
     res["single_seconds"] = {"value": single["seconds"], "unit": "s"}
     res["single_best_seconds"] = {"value": single["best"], "unit": "s"}
     sizes = (1, 100, 1000) if args.quick else (1, 100, 10000)
-    for n in sizes:
-        cmd = [sys.executable, __file__, "--child-batch", str(n), "--batch-T", str(args.batch_T)]
-        if args.workers:
-            cmd += ["--workers", str(args.workers)]
-        out = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
-        res[f"batch_{n}"] = {"value": out["vehicle_steps"] / out["seconds"],
-                             "unit": "vehicle-steps/s", "detail": out}
-        print(f"  batch {n}: {out['seconds']:.2f} s", flush=True)
+    big = sizes[-1]
+    for n, mode in [*((n, "rows") for n in sizes), (big, "per-case")]:
+        out = _child(["--child-batch", str(n), "--batch-T", str(args.batch_T)], mode, args)
+        key = f"batch_{n}" + ("" if mode == "rows" else "_per_case")
+        res[key] = {"value": out["vehicle_steps"] / out["seconds"], "unit": "vehicle-steps/s",
+                    "detail": out}
+        print(f"  batch {n} ({mode}): {out['seconds']:.2f} s", flush=True)
+    n_study = 10000 if args.quick else 100000
+    for n, mode in ((n_study, "rows"), (min(n_study, 10000), "per-case")):
+        out = _child(["--child-study", str(n), "--study-T", str(args.study_T)], mode, args)
+        key = "study" + ("" if mode == "rows" else "_per_case")
+        res[key] = {"value": out["cases"] / out["seconds"], "unit": "cases/s", "detail": out}
+        print(f"  study {n} ({mode}): {out['seconds']:.2f} s", flush=True)
+    res["paper"] = paper_time()
 
     base = json.loads(Path(args.baseline).read_text()) if args.baseline else {}
     rows = [
@@ -182,7 +305,14 @@ def main() -> int:
         ("single 200 s run (200,000 steps, every sample logged), median", "single_seconds"),
         ("  the same, best of 11", "single_best_seconds"),
         ("single run speed (median)", "single_steps_per_s"),
-        *[(f"batch of {n:,} cases x {args.batch_T:g} s", f"batch_{n}") for n in sizes],
+        *[(f"batch of {n:,} cases x {args.batch_T:g} s (compiled rows)", f"batch_{n}")
+          for n in sizes],
+        (f"  {big:,} cases, case by case (the 0.2 batch path)", f"batch_{big}_per_case"),
+        (f"study of {res['study']['detail']['cases']:,} cases x {args.study_T:g} s (arrays)",
+         "study"),
+        (f"  {res['study_per_case']['detail']['cases']:,} cases, case by case (0.2 path)",
+         "study_per_case"),
+        ("usvtrack paper, warm cache, wall", "paper"),
     ]
     head = f"{'measurement':<62} {'value':>11} {'unit':<16} {'x reference':>11}"
     if base:
@@ -192,18 +322,27 @@ def main() -> int:
     print("-" * len(head))
     for label, key in rows:
         v, unit = res[key]["value"], res[key]["unit"]
-        ratio = f"{v / ref:11.1f}" if unit.endswith("/s") and key != "reference" else " " * 11
+        ratio = (f"{v / ref:11.1f}" if unit.endswith("steps/s") and key != "reference"
+                 else " " * 11)
         line = f"{label:<62} {v:11.4g} {unit:<16} {ratio}"
         if base and key in base:
             b = base[key]["value"]
             line += f" {b:14.4g} {v / b:7.2f}x"
         print(line)
     print()
-    for n in sizes:
-        d = res[f"batch_{n}"]["detail"]
-        print(f"batch {n:>6,}: peak RSS main {d['rss_self_mb']:.0f} MB (before the batch "
+    for key in [f"batch_{n}" for n in sizes] + [f"batch_{big}_per_case", "study",
+                                                 "study_per_case"]:
+        d = res[key]["detail"]
+        done = (f"{d['ok']} ok of {d['cases']}" if "ok" in d
+                else f"{d['finished']} of {d['cases']} finished, validated in "
+                     f"{d['validation_s']:.2f} s before the run")
+        print(f"{key:>18}: peak RSS main {d['rss_self_mb']:.0f} MB (before "
               f"{d['rss_before_mb']:.0f} MB), largest worker {d['rss_children_mb']:.0f} MB, "
-              f"{d['ok']} ok of {d['cases']}")
+              f"{done}")
+    b, s = res[f"batch_{big}"]["value"], res[f"batch_{big}_per_case"]["value"]
+    print(f"compiled rows / case by case, same run: batch {b / s:.2f}x, study "
+          f"{res['study']['value'] / res['study_per_case']['value']:.2f}x")
+    print(f"usvtrack paper: {res['paper']['split']}")
     if args.save:
         Path(args.save).write_text(json.dumps(res, indent=2) + "\n")
     return 0

@@ -15,8 +15,9 @@
   kernel result is tested for finiteness and reported as a status — which removes a branch from
   every division in the hot loop.
 
-Two helpers work on tuples of any length, the empty one included (a component without state):
-:func:`all_finite` and :func:`store`.
+Three helpers work on tuples of any length, the empty one included (a component without state):
+:func:`all_finite`, :func:`store` and :func:`unflatten` (a case's arguments rebuilt from one row
+of a batch's parameter array, see :mod:`usvtrack.sim.flat`).
 """
 
 from __future__ import annotations
@@ -29,11 +30,11 @@ import tempfile
 from pathlib import Path
 
 import numba
-from numba import njit
+from numba import njit, types
 from numba.extending import overload
 
 __all__ = ["kernel", "cache_dir", "source_hash", "all_finite", "store", "current_of",
-           "write_once", "PACKAGE_ROOT"]
+           "unflatten", "write_once", "PACKAGE_ROOT"]
 
 #: the ``usvtrack`` package directory
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
@@ -154,3 +155,36 @@ def _store(rec, row, off, values):
         return off + len(values)
 
     return impl
+
+
+def unflatten(proto, row, off):  # pragma: no cover - replaced by the overload in compiled code
+    """A value of ``proto``'s structure (nested tuples of numbers and arrays) with its numbers
+    read from ``row[off:]`` in :func:`usvtrack.sim.flat.flatten` order; arrays are ``proto``'s
+    own. Returns ``(value, next offset)``."""
+    raise NotImplementedError("unflatten runs in compiled code only")
+
+
+def _rebuild(ty, expr: str, count: list[int]) -> str:
+    """Source of the expression that rebuilds a value of numba type ``ty``."""
+    if isinstance(ty, types.BaseTuple):
+        return "(" + "".join(_rebuild(t, f"{expr}[{i}]", count) + ", "
+                             for i, t in enumerate(ty.types)) + ")"
+    if isinstance(ty, (types.Boolean, types.Integer, types.Float)):
+        j = count[0]
+        count[0] += 1
+        if isinstance(ty, types.Boolean):
+            return f"(row[off + {j}] != 0.0)"
+        if isinstance(ty, types.Integer):
+            return f"int(row[off + {j}])"
+        return f"row[off + {j}]"
+    return expr  # an array (or anything else that is not a number): the prototype's own
+
+
+@overload(unflatten)
+def _unflatten(proto, row, off):
+    count = [0]
+    body = _rebuild(proto, "proto", count)
+    src = f"def impl(proto, row, off):\n    return {body}, off + {count[0]}\n"
+    ns: dict = {}
+    exec(src, ns)  # noqa: S102 - generated from the type alone, no user text
+    return ns["impl"]

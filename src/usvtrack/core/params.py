@@ -103,23 +103,29 @@ def _range_text(m: dict[str, Any]) -> str:
 def check_number(path: str, value: Any, m: dict[str, Any]) -> float | int:
     """Validate one numeric value against a field's metadata and return it converted."""
     kind = m["kind"]
-    allowed = _range_text(m)
     if kind is int:
-        allowed = allowed.replace("a number", "an integer")
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(path, value, f"must be {allowed}")
+            _refuse(path, value, m)
     else:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(path, value, f"must be {allowed}")
+            _refuse(path, value, m)
         value = float(value)
         if not math.isfinite(value) and not (m.get("allow_inf") and value == math.inf):
-            raise ConfigError(path, value, f"must be {allowed}")
+            _refuse(path, value, m)
     lo, hi = m["lo"], m["hi"]
     if lo is not None and (value < lo or (m["lo_open"] and value == lo)):
-        raise ConfigError(path, value, f"must be {allowed}")
+        _refuse(path, value, m)
     if hi is not None and (value > hi or (m["hi_open"] and value == hi)):
-        raise ConfigError(path, value, f"must be {allowed}")
+        _refuse(path, value, m)
     return value
+
+
+def _refuse(path: str, value: Any, m: dict[str, Any]) -> None:
+    """Raise the ConfigError of a value outside a field's range (the text built only then)."""
+    allowed = _range_text(m)
+    if m["kind"] is int:
+        allowed = allowed.replace("a number", "an integer")
+    raise ConfigError(path, value, f"must be {allowed}")
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import AutoLocator, MaxNLocator  # noqa: E402
 
 from ..control.funnel import PerformanceParams  # noqa: E402
 from ..control.funnel import b1 as b1_of_t  # noqa: E402
@@ -57,7 +58,10 @@ plt.rcParams.update({
 _DEFAULT_STYLE = {"font.family": "sans-serif", "font.size": 10, "axes.titlesize": 10,
                   "axes.labelsize": 10, "legend.fontsize": 9, "xtick.labelsize": 9,
                   "ytick.labelsize": 9, "lines.linewidth": 1.2, "axes.linewidth": 0.8,
-                  "grid.linewidth": 0.8, "savefig.bbox": None}
+                  "grid.linewidth": 0.8, "savefig.bbox": None,
+                  # titles at a fixed height above the axes: no axes has decorations on top,
+                  # and the automatic placement measures every tick label to find that out
+                  "axes.titley": 1.0}
 plt.rcParams.update(_DEFAULT_STYLE)
 
 _COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
@@ -380,7 +384,9 @@ def _new(layout: Layout, dpi: float | None = None, pyplot: bool = True):
                         gridspec_kw=kw or None)
     fig.subplots_adjust(left=layout.left, right=layout.right, bottom=layout.bottom,
                         top=layout.top, wspace=layout.wspace, hspace=layout.hspace)
-    return fig, list(axes.ravel())
+    axes = list(axes.ravel())
+    _sparse_ticks(axes)
+    return fig, axes
 
 
 def _reset(axes: list) -> None:
@@ -401,6 +407,7 @@ def _reset(axes: list) -> None:
             ax.set_yscale("linear")
         ax.relim()
         ax.set_autoscale_on(True)
+    _sparse_ticks(axes)  # a scale set back to linear has matplotlib's locator again
 
 
 #: figures kept by ``save_views(..., keep=True)`` for the life of the process, by layout
@@ -417,6 +424,21 @@ def _canvas(canvases: dict, layout: Layout):
         return fig, axes
     canvases[key] = _new(layout, dpi=_save_dpi(), pyplot=False)
     return canvases[key]
+
+
+#: major ticks per axis of the run figures, at most (``MaxNLocator``'s bins + 1)
+TICK_BINS = 5
+
+
+def _sparse_ticks(axes: list) -> None:
+    """At most ``TICK_BINS + 1`` major ticks on every linear axis of a run figure.
+    Matplotlib's AutoLocator puts up to 9 on a wide axis; each tick costs its label's layout
+    and glyphs, a quarter of a figure's drawing time (measured), and 5–6 read as well."""
+    for ax in axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if type(axis.get_major_locator()) is AutoLocator:
+                axis.set_major_locator(MaxNLocator(nbins=TICK_BINS,
+                                                   steps=[1, 2, 2.5, 5, 10]))
 
 
 def _fast_png(fig) -> bool:

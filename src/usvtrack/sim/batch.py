@@ -1,10 +1,12 @@
 """Many runs at once: :func:`simulate_batch` and the streaming :func:`iter_batch`.
 
-Every case runs through the very kernel a single run uses (:func:`usvtrack.sim.simulate.run_kernel`)
+Every case runs through the very kernel a single run uses (:func:`usvtrack.sim.loop.run_loop`)
 with the same arguments, so a case alone and the same case inside a batch give the same summary
-to the bit, whatever the number of workers or the chunking. Only the summaries come back unless
-time series are asked for; a case's record is one row, so memory does not grow with the number of
-cases beyond the summaries themselves.
+to the bit, whatever the number of workers or the chunking. Without time series, the cases of a
+chunk that share a structure run in one compiled call (:func:`run_summaries`,
+:mod:`usvtrack.sim.flat`): their arguments travel as the rows of one array. Only the summaries
+come back unless time series are asked for; a case's record is one row, so memory does not grow
+with the number of cases beyond the summaries themselves.
 
 Parallelism is by worker processes (``fork`` where the platform has it, so user scripts need no
 ``if __name__ == "__main__"`` guard and workers inherit the loaded kernels; ``spawn`` elsewhere);
@@ -25,13 +27,18 @@ from concurrent.futures import ProcessPoolExecutor
 from itertools import islice
 from typing import Any
 
+import numpy as np
+
 from ..config import Scenario
 from ..core.params import ConfigError
+from .compose import loop_module
+from .flat import group_key, scenario_row
+from .layout import N_CHATTER, N_INFO, N_WINDOWS, Layout
 from .result import summary_from_kernel
 from .simulate import kernel_args, run_kernel, simulate
 
-__all__ = ["simulate_batch", "iter_batch", "run_summary", "process_pool", "stop_pool",
-           "ProcessStream", "WorkerError"]
+__all__ = ["simulate_batch", "iter_batch", "run_summary", "run_summaries", "run_rows",
+           "process_pool", "stop_pool", "ProcessStream", "WorkerError"]
 
 
 def process_pool(workers: int, initializer: Callable[[], Any] | None = None
@@ -162,10 +169,47 @@ def run_summary(config: Scenario) -> dict[str, Any]:
     return summary_from_kernel(config, info, last_sig, layout, chat)
 
 
+def run_rows(mod: Any, proto: tuple, P: np.ndarray, first: Scenario
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Layout]:
+    """Run every row of ``P`` (:mod:`usvtrack.sim.flat`) in one compiled call of ``mod``'s
+    :func:`~usvtrack.sim.loop.run_many`; ``first`` gives what the rows share (horizon, Ts,
+    components). Returns ``(info, last signals, chatter accounts, layout)``, a row per case."""
+    args = kernel_args(first)
+    layout = Layout.of(first)
+    n = P.shape[0]
+    info = np.zeros((n, N_INFO))
+    last_sig = np.full((n, len(layout.signals)), np.nan)
+    chat = np.zeros((n, 2, N_WINDOWS, N_CHATTER))
+    mod.run_many(proto, np.ascontiguousarray(P, dtype=np.float64), args.Ts, args.N, args.k_win,
+                 len(layout.columns), info, last_sig, chat)
+    return info, last_sig, chat, layout
+
+
+def run_summaries(configs: Sequence[Scenario]) -> list[dict[str, Any]]:
+    """The summaries of cases that share ``Ts`` and the horizon, each group of the same
+    structure (:func:`usvtrack.sim.flat.group_key`) run as one compiled call: no Python
+    between the cases of a group. The same summaries as :func:`run_summary` case by case, to
+    the bit."""
+    groups: dict[tuple, list[int]] = {}
+    rows: list[tuple[tuple, list[float]]] = []
+    for i, c in enumerate(configs):
+        args, row = scenario_row(c)
+        rows.append((args, row))
+        groups.setdefault(group_key(c, args), []).append(i)
+    out: list[Any] = [None] * len(configs)
+    for idx in groups.values():
+        first = configs[idx[0]]
+        P = np.array([rows[i][1] for i in idx], dtype=np.float64).reshape(len(idx), -1)
+        info, last_sig, chat, layout = run_rows(loop_module(first), rows[idx[0]][0], P, first)
+        for j, i in enumerate(idx):
+            out[i] = summary_from_kernel(configs[i], info[j], last_sig[j], layout, chat[j])
+    return out
+
+
 def _run_chunk(configs: list[Scenario], keep: bool, log_every: int | None) -> list[Any]:
     if keep:
         return [simulate(c, log_every=log_every) for c in configs]
-    return [run_summary(c) for c in configs]
+    return run_summaries(configs)
 
 
 def _check_structure(first: Scenario, c: Scenario, i: int) -> None:

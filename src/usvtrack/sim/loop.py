@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from usvtrack.control.funnel import B_INF, performance_bound
 from usvtrack.control.paper import paper_init, paper_step
 from usvtrack.control.quantizer import quantizer_init, quantizer_step
-from usvtrack.core.jit import all_finite, current_of, kernel, store
+from usvtrack.core.jit import all_finite, current_of, kernel, store, unflatten
 from usvtrack.core.status import (
     D_BOUND,
     D_COMMAND,
@@ -395,6 +397,20 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
     info[I_CMD_U] = tu_prev  # the last commands computed in full
     info[I_CMD_R] = tr_prev
     return rows
+
+
+@kernel
+def run_many(proto, P, Ts, N, k_win, n_columns, info, last_sig, chat):
+    """:func:`run_loop` for every row of ``P``, each the per-case arguments of one case
+    (:mod:`usvtrack.sim.flat`: ``eta_nu0, pv, … pf, bound, stop_at_bound``) rebuilt with the
+    types of ``proto``, recording sample 0 only (summaries); case ``i`` fills ``info[i]``,
+    ``last_sig[i]`` and ``chat[i]``. The same compiled :func:`run_loop` a single run calls,
+    on the same values: the same bits."""
+    rec = np.empty((1, n_columns))
+    for i in range(P.shape[0]):
+        a, _ = unflatten(proto, P[i], 0)
+        run_loop(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], Ts,
+                 N, N + 1, k_win, a[12], a[13], rec, last_sig[i:i + 1], info[i], chat[i])
 
 
 # ------------------------------------------------------------------------------------------------

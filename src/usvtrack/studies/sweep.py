@@ -34,6 +34,7 @@ from ..core.jit import source_hash
 from ..core.params import ConfigError
 from ..outputs.tables import write_table
 from ..sim.batch import process_pool, run_summary
+from .arrays import ArrayCases
 from .study import Study, load_study, loads_study
 
 __all__ = ["run_study", "open_store", "Store", "rerun_case", "export", "METRICS"]
@@ -233,33 +234,49 @@ def open_store(out: str | Path, study: Study | None = None, *, force_new: bool =
 # running cases (in any process)
 # ----------------------------------------------------------------------------------------------
 @functools.lru_cache(maxsize=4)
+@functools.lru_cache(maxsize=4)
 def _study_from(text: str, root: str, base: str) -> Study:
     return loads_study(text, root, base=loads(base), validate=False)
 
 
-def run_cases(text: str, root: str, base: str, indices: list[int],
+@functools.lru_cache(maxsize=4)
+def _arrays_of(text: str, root: str, base: str) -> ArrayCases | None:
+    return ArrayCases.of(_study_from(text, root, base))
+
+
+def run_cases(text: str, root: str, base: str, arrays: bool, indices: list[int],
               keep_dir: str | None = None) -> list[dict[str, Any]]:
     """Run cases of the study given by its text and its base scenario's TOML; returns their
     store rows. A case that raises is recorded with status ``error`` and the error as its
     message: it never breaks the pool.
 
     Runs in worker processes (local pool or Dask); the study is parsed once per process.
+    Without kept time series, a study whose entries are numbers the kernels take as they are
+    runs its cases as the rows of one array (:mod:`usvtrack.studies.arrays`) unless
+    ``arrays`` is False; the per-case path gives the same rows.
     """
     study = _study_from(text, root, base)
-    rows = []
-    for k in indices:
-        t0 = time.perf_counter()
-        cid = study.case_id(k)
-        try:
-            cfg, values, seed = study.case(k)
-            summary = _run_one(cfg, keep_dir, cid)
-        except Exception as exc:  # recorded, never lost, never fatal to the pool
-            values, seed = {}, f"{study.seed}/{k}"
-            summary = {m: None for m in METRICS}
-            summary.update(status="error", message=f"{type(exc).__name__}: {exc}")
-        rows.append({"case_id": cid, "idx": k, "seed": seed, **values,
-                     **{m: summary[m] for m in METRICS}, "wall_s": time.perf_counter() - t0})
-    return rows
+    fast = _arrays_of(text, root, base) if arrays and not keep_dir else None
+    if fast is not None:
+        rows = fast.rows(indices, lambda k: _case_row(study, k, keep_dir))
+        if rows is not None:
+            return rows
+    return [_case_row(study, k, keep_dir) for k in indices]
+
+
+def _case_row(study: Study, k: int, keep_dir: str | None) -> dict[str, Any]:
+    """The store row of case ``k``, the case built and run on its own."""
+    t0 = time.perf_counter()
+    cid = study.case_id(k)
+    try:
+        cfg, values, seed = study.case(k)
+        summary = _run_one(cfg, keep_dir, cid)
+    except Exception as exc:  # recorded, never lost, never fatal to the pool
+        values, seed = {}, f"{study.seed}/{k}"
+        summary = {m: None for m in METRICS}
+        summary.update(status="error", message=f"{type(exc).__name__}: {exc}")
+    return {"case_id": cid, "idx": k, "seed": seed, **values,
+            **{m: summary[m] for m in METRICS}, "wall_s": time.perf_counter() - t0}
 
 
 def _run_one(cfg, keep_dir: str | None, case_id: str) -> dict[str, Any]:
@@ -318,8 +335,8 @@ class Progress:
 def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None = None,
               dask: str | None = None, chunk_size: int | None = None,
               keep_timeseries: bool = False, force_new: bool = False, progress: bool = True,
-              max_chunks: int | None = None, stream=None, dask_timeout: float = 10.0
-              ) -> dict[str, Any]:
+              max_chunks: int | None = None, stream=None, dask_timeout: float = 10.0,
+              arrays: bool = True) -> dict[str, Any]:
     """Run (or resume) a study into ``out``; returns counts.
 
     Parameters
@@ -342,6 +359,10 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
         Stop after this many chunks (for tests and partial runs).
     dask_timeout : float
         Seconds to wait for a ``tcp://`` scheduler.
+    arrays : bool
+        Run the cases as rows of arrays where the study allows it
+        (:mod:`usvtrack.studies.arrays`); ``False`` builds every case on its own. The rows
+        are the same either way.
     """
     if not isinstance(study, Study):
         study = load_study(study)
@@ -369,7 +390,7 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
             if prog:
                 prog.update(rows)
 
-        job = (study.text, root, base_text(study))
+        job = (study.text, root, base_text(study), arrays)
         if dask:
             _run_dask(dask, job, chunks, keep_dir, sink, dask_timeout)
         else:
