@@ -184,3 +184,15 @@ def test_a_study_store_is_the_same_through_the_arrays(tmp_path):
                           .reset_index(drop=True))
     assert len(frames[0]) == 20
     assert frames[0].equals(frames[1])
+
+
+def test_a_chunk_split_into_several_calls_gives_the_same_summaries(monkeypatch):
+    """Long chunks run in calls of at most MAX_CALL_SAMPLES samples (so that Ctrl-C is taken
+    between them): one case per call gives the summaries of one call for all."""
+    import usvtrack.sim.batch as batch
+
+    s = _short(usvtrack.paper_scenario("III"), 0.4)
+    cases = [s.set("initial.y", s.initial.y + 0.1 * i) for i in range(5)]
+    whole = run_summaries(cases)
+    monkeypatch.setattr(batch, "MAX_CALL_SAMPLES", 1)
+    assert _same(run_summaries(cases), whole)

@@ -8,6 +8,7 @@ interrupted by SIGINT (Ctrl-C) and SIGTERM (one line saying what was kept).
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from pathlib import Path
@@ -301,7 +302,27 @@ def entry() -> None:
         code = 130
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    sys.exit(code)
+    _exit(code)
+
+
+def _exit(code: int) -> None:
+    """Exit with ``code``. Every output is whole by now (written atomically, stores and pools
+    closed), so when no child process or thread is left the interpreter's teardown — the
+    garbage of numba's and matplotlib's objects, 0.15–0.2 s after ``usvtrack paper`` — is
+    skipped; otherwise the usual exit waits for them."""
+    import multiprocessing
+    import threading
+
+    alive = [t for t in threading.enumerate()
+             if t is not threading.main_thread() and not t.daemon]
+    if alive or multiprocessing.active_children():
+        sys.exit(code)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing more to say there
+            pass
+    os._exit(code)
 
 
 def _dispatch(args: argparse.Namespace) -> int:

@@ -61,7 +61,10 @@ _DEFAULT_STYLE = {"font.family": "sans-serif", "font.size": 10, "axes.titlesize"
                   "grid.linewidth": 0.8, "savefig.bbox": None,
                   # titles at a fixed height above the axes: no axes has decorations on top,
                   # and the automatic placement measures every tick label to find that out
-                  "axes.titley": 1.0}
+                  "axes.titley": 1.0,
+                  # glyphs from their outlines, without FreeType's autohinter: the same look at
+                  # 130 dpi, a tenth of a figure's drawing time less (measured)
+                  "text.hinting": "no_hinting"}
 plt.rcParams.update(_DEFAULT_STYLE)
 
 _COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")

@@ -169,19 +169,29 @@ def run_summary(config: Scenario) -> dict[str, Any]:
     return summary_from_kernel(config, info, last_sig, layout, chat)
 
 
+#: samples per compiled call at most (about half a second here): the interpreter takes a Ctrl-C
+#: only between calls, so a long chunk is run in several
+MAX_CALL_SAMPLES = 2_000_000
+
+
 def run_rows(mod: Any, proto: tuple, P: np.ndarray, first: Scenario
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Layout]:
-    """Run every row of ``P`` (:mod:`usvtrack.sim.flat`) in one compiled call of ``mod``'s
-    :func:`~usvtrack.sim.loop.run_many`; ``first`` gives what the rows share (horizon, Ts,
-    components). Returns ``(info, last signals, chatter accounts, layout)``, a row per case."""
+    """Run every row of ``P`` (:mod:`usvtrack.sim.flat`) through ``mod``'s compiled
+    :func:`~usvtrack.sim.loop.run_many`, in calls of at most :data:`MAX_CALL_SAMPLES` samples;
+    ``first`` gives what the rows share (horizon, Ts, components). Returns ``(info, last
+    signals, chatter accounts, layout)``, a row per case."""
     args = kernel_args(first)
     layout = Layout.of(first)
     n = P.shape[0]
+    P = np.ascontiguousarray(P, dtype=np.float64)
     info = np.zeros((n, N_INFO))
     last_sig = np.full((n, len(layout.signals)), np.nan)
     chat = np.zeros((n, 2, N_WINDOWS, N_CHATTER))
-    mod.run_many(proto, np.ascontiguousarray(P, dtype=np.float64), args.Ts, args.N, args.k_win,
-                 len(layout.columns), info, last_sig, chat)
+    step = max(1, MAX_CALL_SAMPLES // (args.N + 1))
+    for a in range(0, n, step):
+        b = min(n, a + step)
+        mod.run_many(proto, P[a:b], args.Ts, args.N, args.k_win, len(layout.columns),
+                     info[a:b], last_sig[a:b], chat[a:b])
     return info, last_sig, chat, layout
 
 
