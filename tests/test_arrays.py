@@ -13,7 +13,8 @@ import usvtrack
 from usvtrack.config import PRESETS
 from usvtrack.sim.batch import run_summaries, run_summary
 from usvtrack.sim.flat import flatten, scenario_row
-from usvtrack.studies.arrays import SPOT_EVERY, ArrayCases, may_chatter
+from usvtrack.sim.metrics import may_chatter
+from usvtrack.studies.arrays import SPOT_EVERY, ArrayCases
 from usvtrack.studies.study import loads_study
 from usvtrack.studies.sweep import base_text, run_cases
 

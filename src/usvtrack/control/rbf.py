@@ -95,13 +95,16 @@ class RBFParams(Params):
         """Kernel layout: :attr:`lattice` (padded to ``10 + m − 1`` values), then the centres
         row by row (``3m``), then ``1/(2σ_j²)`` (``m``). ``lattice=False`` forces the direct sum.
         """
-        m = self.m
-        lat = self.lattice if lattice else np.zeros(1)
-        head = np.zeros(9 + m)
-        head[: lat.size] = lat
-        head[1] = m
-        return tuple(float(x) for x in np.concatenate(
-            [head, self.centre_array.ravel(), self.inv_two_sigma2]))
+        memo = self.__dict__.setdefault("_kernel_params", {})  # frozen: computed once each
+        if lattice not in memo:
+            m = self.m
+            lat = self.lattice if lattice else np.zeros(1)
+            head = np.zeros(9 + m)
+            head[: lat.size] = lat
+            head[1] = m
+            memo[lattice] = tuple(float(x) for x in np.concatenate(
+                [head, self.centre_array.ravel(), self.inv_two_sigma2]))
+        return memo[lattice]
 
 
 @kernel

@@ -201,9 +201,14 @@ class Params:
         """The parameters in the layout of the compiled kernels, as a tuple of floats.
 
         Kernels take tuples rather than arrays: a tuple is a plain value to the compiler, so
-        passing it to a per-sample function costs no reference counting.
+        passing it to a per-sample function costs no reference counting. Computed once per
+        object (the object is frozen; a changed copy is a new object).
         """
-        return tuple(float(x) for x in self.to_array())
+        kp = self.__dict__.get("_kernel_params")
+        if kp is None:
+            kp = tuple(float(x) for x in self.to_array())
+            object.__setattr__(self, "_kernel_params", kp)
+        return kp
 
     def to_array(self):  # pragma: no cover - overridden by every kernel-facing subclass
         """The parameters in kernel layout as an array."""

@@ -32,7 +32,7 @@ import numpy as np
 from ..config import Scenario
 from ..core.params import ConfigError
 from .compose import loop_module
-from .flat import group_key, scenario_row
+from .flat import scenario_group
 from .layout import N_CHATTER, N_INFO, N_WINDOWS, Layout
 from .result import summary_from_kernel
 from .simulate import kernel_args, run_kernel, simulate
@@ -203,9 +203,9 @@ def run_summaries(configs: Sequence[Scenario]) -> list[dict[str, Any]]:
     groups: dict[tuple, list[int]] = {}
     rows: list[tuple[tuple, list[float]]] = []
     for i, c in enumerate(configs):
-        args, row = scenario_row(c)
+        args, key, row = scenario_group(c)
         rows.append((args, row))
-        groups.setdefault(group_key(c, args), []).append(i)
+        groups.setdefault(key, []).append(i)
     out: list[Any] = [None] * len(configs)
     for idx in groups.values():
         first = configs[idx[0]]

@@ -9,7 +9,8 @@ the tuple from a row, with the very types of the prototype, so the loop compiled
 run is the loop that runs each row: the same function on the same values, hence the same bits.
 
 Cases are grouped by :func:`group_key`: the same loop (combination of components), the same
-numba type of the arguments and the same contents of their arrays.
+nesting and number types of the arguments (hence the same numba types) and the same contents of
+their arrays.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 
 from .simulate import KernelArgs, kernel_args
 
-__all__ = ["case_args", "flatten", "group_key", "PER_CASE"]
+__all__ = ["case_args", "flatten", "group_key", "scenario_row", "scenario_group", "PER_CASE"]
 
 #: the fields of :class:`~usvtrack.sim.simulate.KernelArgs` that may differ between the cases of
 #: one compiled call, in the order of :func:`case_args`
@@ -36,43 +37,54 @@ def case_args(args: KernelArgs) -> tuple:
 
 def flatten(value: Any) -> list[float]:
     """The numbers of a nested tuple, depth first, as floats; arrays are skipped."""
-    out: list[float] = []
-
-    def walk(x: Any) -> None:
-        if isinstance(x, tuple):
-            for y in x:
-                walk(y)
-        elif isinstance(x, (bool, int, float, np.bool_, np.integer, np.floating)):
-            out.append(float(x))
-
-    walk(value)
-    return out
+    return _walk(value, [], None)
 
 
-def _arrays(value: Any, out: list[np.ndarray]) -> list[np.ndarray]:
-    if isinstance(value, tuple):
-        for y in value:
-            _arrays(y, out)
-    elif isinstance(value, np.ndarray):
-        out.append(value)
+def _walk(x: Any, out: list[float], shape: list | None) -> list[float]:
+    """Append the numbers of ``x`` to ``out`` (depth first, as floats) and, if ``shape`` is a
+    list, a token per node to it: the structure that decides the compiled types."""
+    if isinstance(x, tuple):
+        if shape is not None:
+            shape.append(len(x))
+        for y in x:
+            _walk(y, out, shape)
+    elif isinstance(x, np.ndarray):
+        if shape is not None:  # the group shares the array: its type and contents
+            shape.append((x.dtype.str, x.shape, x.flags.c_contiguous, x.flags.f_contiguous,
+                          x.flags.writeable,
+                          hashlib.sha1(np.ascontiguousarray(x).tobytes()).hexdigest()))
+    else:
+        if shape is not None:
+            shape.append(type(x))  # float, int, bool or a numpy scalar type: its own numba type
+        out.append(float(x))
     return out
 
 
 def group_key(scenario: Any, args: tuple) -> tuple:
-    """Cases with equal keys run in one compiled call: the component classes, the numba type
-    of ``args`` (from :func:`case_args`) and a digest of the arrays inside it."""
-    import numba
+    """Cases with equal keys run in one compiled call: the component classes and the shape of
+    ``args`` (from :func:`case_args`): its nesting, the type of each number, and the type and
+    contents of each array — what decides the compiled types and what the cases share."""
+    return _key(scenario, args)[0]
 
-    h = hashlib.sha256()
-    for a in _arrays(args, []):
-        h.update(str((a.dtype, a.shape)).encode())
-        h.update(np.ascontiguousarray(a).tobytes())
-    slots = ("vessel", "reference", "disturbance", "actuator", "quantizer_u", "quantizer_r",
-             "link", "thruster", "controller")
-    return (tuple(scenario.component(s) for s in slots), str(numba.typeof(args)), h.hexdigest())
+
+_SLOTS = ("vessel", "reference", "disturbance", "actuator", "quantizer_u", "quantizer_r", "link",
+          "thruster", "controller")
+
+
+def _key(scenario: Any, args: tuple) -> tuple[tuple, list[float]]:
+    shape: list = []
+    row = _walk(args, [], shape)
+    return (tuple(scenario.component(s) for s in _SLOTS), tuple(shape)), row
 
 
 def scenario_row(scenario: Any) -> tuple[tuple, list[float]]:
     """``(per-case arguments, their row)`` of one scenario."""
     args = case_args(kernel_args(scenario))
     return args, flatten(args)
+
+
+def scenario_group(scenario: Any) -> tuple[tuple, tuple, list[float]]:
+    """``(per-case arguments, group key, row)`` of one scenario, in one walk."""
+    args = case_args(kernel_args(scenario))
+    key, row = _key(scenario, args)
+    return args, key, row

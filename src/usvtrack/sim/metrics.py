@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["summarize", "required_surge_thrust", "failure_mechanism", "chatter_summary",
-           "SUMMARY_KEYS", "CHATTER_FRACTION", "CHATTER_GROWTH"]
+           "SUMMARY_KEYS", "CHATTER_FRACTION", "CHATTER_GROWTH", "may_chatter"]
 
 #: keys of every summary (and of ``summary.json``), in order
 SUMMARY_KEYS = ("scenario", "status", "message", "t_end", "samples", "max_R_n",
@@ -121,6 +121,19 @@ def chatter_summary(chat: np.ndarray, Ts: float, N: int) -> tuple[dict[str, Any]
                 f" % of the samples of the last {window:.3g} s window, alternating with "
                 f"{growth:.3g} times the amplitude of its first window of sign changes")
     return out, warnings
+
+
+def may_chatter(chat: np.ndarray) -> np.ndarray:
+    """Per case, False only if no command changed sign at more than ``CHATTER_FRACTION`` of
+    the samples of its last window reached — the first condition of a chattering warning
+    (:func:`usvtrack.sim.metrics.chatter_summary`, the same division on the same numbers)."""
+    n, sc = chat[..., 0], chat[..., 1]  # [case, channel, window]
+    used = n > 0
+    last = n.shape[-1] - 1 - np.argmax(used[..., ::-1], axis=-1)
+    n_last = np.take_along_axis(n, last[..., None], -1)[..., 0]
+    sc_last = np.take_along_axis(sc, last[..., None], -1)[..., 0]
+    frac = np.divide(sc_last, n_last, out=np.zeros_like(sc_last), where=n_last > 0)
+    return np.any(frac > CHATTER_FRACTION, axis=-1)
 
 
 def target_bearing_ahead(result: Any) -> np.ndarray:

@@ -33,12 +33,12 @@ from ..sim.batch import run_rows
 from ..sim.compose import loop_module
 from ..sim.flat import case_args, flatten, group_key, scenario_row
 from ..sim.layout import I_STATUS
-from ..sim.metrics import CHATTER_FRACTION
+from ..sim.metrics import may_chatter
 from ..sim.result import summary_from_kernel
 from ..sim.simulate import kernel_args
 from .study import Study
 
-__all__ = ["ArrayCases", "SPOT_EVERY"]
+__all__ = ["ArrayCases", "SPOT_EVERY", "may_chatter"]
 
 #: one case in this many is also built in full and checked against its array row
 SPOT_EVERY = 64
@@ -139,19 +139,6 @@ class ArrayCases:
         """True if case ``k`` built in full has exactly the array row ``row``."""
         args = case_args(kernel_args(self.study.case(k)[0]))
         return bool(np.array_equal(np.array(flatten(args)), row, equal_nan=True))
-
-
-def may_chatter(chat: np.ndarray) -> np.ndarray:
-    """Per case, False only if no command changed sign at more than ``CHATTER_FRACTION`` of
-    the samples of its last window reached — the first condition of a chattering warning
-    (:func:`usvtrack.sim.metrics.chatter_summary`, the same division on the same numbers)."""
-    n, sc = chat[..., 0], chat[..., 1]  # [case, channel, window]
-    used = n > 0
-    last = n.shape[-1] - 1 - np.argmax(used[..., ::-1], axis=-1)
-    n_last = np.take_along_axis(n, last[..., None], -1)[..., 0]
-    sc_last = np.take_along_axis(sc, last[..., None], -1)[..., 0]
-    frac = np.divide(sc_last, n_last, out=np.zeros_like(sc_last), where=n_last > 0)
-    return np.any(frac > CHATTER_FRACTION, axis=-1)
 
 
 def _probe_values(study: Study) -> dict[str, list[float]]:
