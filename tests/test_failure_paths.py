@@ -124,6 +124,11 @@ def test_a_signal_ends_a_sweep_with_one_line_and_a_resumable_store(tmp_path, sig
     time.sleep(1.5)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
+    if proc.returncode != code:  # say what the store holds: how far the study got, and how
+        with open_store(out) as store:
+            df = store.frame()
+        err += (f"\nstore: {df['status'].value_counts().to_dict()}, "
+                f"{df['message'].iloc[:2].tolist()}")
     assert proc.returncode == code, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"usvtrack: {word}") and "resume" in lines[0]
