@@ -89,8 +89,14 @@ def test_the_record_is_parquet_by_default_csv_on_request(tmp_path):
 
 
 # ---------------------------------------------------------------- signals
+#: run the command as a terminal's foreground job would: Ctrl-C raising KeyboardInterrupt. (A
+#: shell's background job starts with SIGINT ignored, and Python then leaves it ignored.)
+FOREGROUND = ("import signal, runpy; signal.signal(signal.SIGINT, signal.default_int_handler); "
+              "runpy.run_module('usvtrack', run_name='__main__')")
+
+
 def _start(args, tmp_path, **kw):
-    return subprocess.Popen([sys.executable, "-m", "usvtrack", *map(str, args)],
+    return subprocess.Popen([sys.executable, "-c", FOREGROUND, *map(str, args)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 

@@ -124,7 +124,8 @@ def test_public_plot_functions_still_take_results():
 
 # ---------------------------------------------------------------- usvtrack paper: failures
 def _paper(tmp_path: Path, prelude: str = "", **kw) -> subprocess.Popen:
-    code = (f"{prelude}\nimport sys\nfrom usvtrack.cli import entry\n"
+    code = (f"import signal\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+            f"{prelude}\nimport sys\nfrom usvtrack.cli import entry\n"
             f"sys.argv = ['usvtrack', 'paper', '--out', {str(tmp_path / 'paper')!r}]\nentry()\n")
     return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=tmp_path, **kw)
