@@ -307,10 +307,11 @@ def main() -> int:
         ("single run speed (median)", "single_steps_per_s"),
         *[(f"batch of {n:,} cases x {args.batch_T:g} s (compiled rows)", f"batch_{n}")
           for n in sizes],
-        (f"  {big:,} cases, case by case (the 0.2 batch path)", f"batch_{big}_per_case"),
+        (f"  {big:,} cases, case by case (the 0.2 path, today's code)",
+         f"batch_{big}_per_case"),
         (f"study of {res['study']['detail']['cases']:,} cases x {args.study_T:g} s (arrays)",
          "study"),
-        (f"  {res['study_per_case']['detail']['cases']:,} cases, case by case (0.2 path)",
+        (f"  {res['study_per_case']['detail']['cases']:,} cases, case by case (arrays=False)",
          "study_per_case"),
         ("usvtrack paper, warm cache, wall", "paper"),
     ]
