@@ -58,6 +58,8 @@ class ArrayCases:
         self.positions = positions
         self.module = loop_module(study.base)
         self.meta = {path: self._meta(path) for path in positions}
+        #: set by a failed spot check: the rest of the study goes case by case
+        self.disabled = False
 
     def _meta(self, path: str) -> dict[str, Any]:
         attr, key, _ = self.base._locate(path, 0.0)
@@ -96,7 +98,10 @@ class ArrayCases:
     def rows(self, indices: list[int], run_one) -> list[dict[str, Any]] | None:
         """The store rows of cases ``indices`` (``run_one(k)`` gives the per-case row of a
         case this path leaves to it: a drawn value out of its range); None if a spot check
-        failed (the caller then runs the cases one by one)."""
+        failed, in this chunk or an earlier one (the caller then runs the cases one by
+        one)."""
+        if self.disabled:
+            return None
         t0 = time.perf_counter()
         P = np.tile(self.row, (len(indices), 1))
         values, own = [], {}
@@ -110,6 +115,7 @@ class ArrayCases:
                 own[i] = k  # the per-case path records it (status error, its message)
         if any(k % SPOT_EVERY == 0 and i not in own and not self._spot(k, P[i])
                for i, k in enumerate(indices)):
+            self.disabled = True
             return None
         try:
             info, last_sig, chat, layout = run_rows(self.module, self.proto, P, self.base)
