@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 paper: $(STAMP)
-	$(VENV)/bin/usvtrack paper --out $(OUT)
+	$(VENV)/bin/usvtrack paper --out $(OUT) --overwrite
 
 test: $(STAMP)
 	$(PY) -m ruff check src tests benchmarks examples
