@@ -185,3 +185,18 @@ def test_a_users_suite_file_with_its_own_scenario_file(tmp_path):
         simulation=s.simulation.replace(T=10.0)))
     assert rows[0]["iae"] == alone.summary["iae"]
     assert "tuned: `gains.toml`" in (tmp_path / "out" / "leaderboard.md").read_text()
+
+
+def test_figures_drawn_by_two_workers_are_those_of_one(quick, tmp_path):
+    """The figures' runs are simulated and drawn on a pool: the same files, pixel for pixel,
+    as in this process."""
+    from PIL import Image
+
+    out, _rows = quick
+    run_benchmark("quick", tmp_path / "two", workers=2)
+    one = sorted(p.name for p in (out / "figures").iterdir())
+    assert one and one == sorted(p.name for p in (tmp_path / "two" / "figures").iterdir())
+    for name in one:
+        a, b = (np.asarray(Image.open(d / "figures" / name).convert("RGB"))
+                for d in (out, tmp_path / "two"))
+        assert np.array_equal(a, b), name

@@ -31,7 +31,9 @@ stores. A controller's metrics are those of ``docs/metrics.md``, computed over e
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import shutil
 import tomllib
 from dataclasses import dataclass
@@ -251,7 +253,7 @@ def run_benchmark(suite: Suite | str, out: str | Path, *, workers: int | None = 
     rows = leaderboard_rows(suite, out)
     _write_leaderboard(suite, rows, out)
     if figures:
-        _write_figures(suite, studies, out)
+        _write_figures(suite, studies, out, workers if dask is None else None)
     return rows
 
 
@@ -380,29 +382,70 @@ def _write_leaderboard(suite: Suite, rows: list[dict[str, Any]], out: Path) -> N
         tmp.write_text(_markdown(suite, rows), encoding="utf-8")
 
 
-def _write_figures(suite: Suite, studies, out: Path) -> None:
+#: the signals of the overlay figures of a benchmark (besides the trajectories)
+_OVERLAYS = ("R_e", "Q_tau_u", "Q_tau_r")
+
+
+def _write_figures(suite: Suite, studies, out: Path, workers: int | None = None) -> None:
     """Per scenario (and quantizer): the trajectories, R_e and the sent commands of every
-    controller, overlaid."""
+    controller, overlaid. The runs are simulated again (the store keeps summaries only) and
+    drawn on ``workers`` processes: each run returns the pixel-decimated view of its record
+    (:func:`usvtrack.outputs.plots.view`), each group of views becomes its four figures."""
+    jobs = []  # (scenario, quantizers label, scenario to run, rows of its overlay at most)
+    for sc, study in studies:
+        cases = [study.case(k) for k in range(study.n_cases)]
+        per_group: dict[str, int] = {}
+        for s, values, _ in cases:
+            per_group[values["quantizers"]] = (per_group.get(values["quantizers"], 0)
+                                               + s.simulation.n_steps + 1)
+        jobs += [(sc.name, values["quantizers"], s.replace(name=values["controller"]),
+                  per_group[values["quantizers"]]) for s, values, _ in cases]
+    with atomic_dir(out / "figures", overwrite=True) as tmp, _pool(workers, len(jobs)) as run:
+        views = run(_figure_view, [j[2] for j in jobs], [j[3] for j in jobs])
+        groups: dict[tuple[str, str], list] = {}
+        for (sc_name, q, _s, _rows), v in zip(jobs, views, strict=True):
+            groups.setdefault((sc_name, q), []).append(v)
+        stems = [f"{sc}-{q}" if sum(1 for key in groups if key[0] == sc) > 1 else sc
+                 for sc, q in groups]
+        run(_draw_group, list(groups.values()), stems, [tmp] * len(stems))
+
+
+@contextlib.contextmanager
+def _pool(workers: int | None, tasks: int):
+    """``run(fn, *iterables)``: ``map`` over ``workers`` processes (in order), or in this
+    process for one worker or one task."""
+    workers = min(workers or os.cpu_count() or 1, max(tasks, 1))
+    if workers == 1:
+        yield lambda fn, *its: list(map(fn, *its))
+        return
+    from ..sim.batch import process_pool, stop_pool
+
+    with process_pool(workers) as pool:
+        try:
+            yield lambda fn, *its: list(pool.map(fn, *its))
+        except BaseException:  # Ctrl-C, an error: the queued figures are not drawn
+            stop_pool(pool)
+            raise
+
+
+def _figure_view(s, overlay_rows: int):
+    """In a worker: run ``s`` and keep what the benchmark's figures draw of it."""
+    from ..outputs.plots import view
+    from ..sim.simulate import simulate
+
+    return view(simulate(s), ["fig2_trajectory"], overlay_rows=overlay_rows, signals=_OVERLAYS)
+
+
+def _draw_group(views: list, stem: str, out: Path) -> None:
+    """In a worker: the four figures of one scenario and quantizer, from its runs' views."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from ..outputs.plots import ext, plot_overlay, plot_trajectory
-    from ..sim.simulate import simulate
 
-    with atomic_dir(out / "figures", overwrite=True) as tmp:
-        for sc, study in studies:
-            groups: dict[str, list] = {}
-            for k in range(study.n_cases):
-                s, values, _ = study.case(k)
-                r = simulate(s.replace(name=values["controller"]))
-                groups.setdefault(values["quantizers"], []).append(r)
-            for q, results in groups.items():
-                stem = f"{sc.name}-{q}" if len(groups) > 1 else sc.name
-                for what, fig in (("trajectory", plot_trajectory(results)),
-                                  ("R_e", plot_overlay(results, "R_e")),
-                                  ("Q_tau_u", plot_overlay(results, "Q_tau_u")),
-                                  ("Q_tau_r", plot_overlay(results, "Q_tau_r"))):
-                    fig.savefig(tmp / f"{stem}_{what}.{ext()}")
-                    plt.close(fig)
+    for what, fig in (("trajectory", plot_trajectory(views)),
+                      *((name, plot_overlay(views, name)) for name in _OVERLAYS)):
+        fig.savefig(out / f"{stem}_{what}.{ext()}")
+        plt.close(fig)
