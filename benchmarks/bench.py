@@ -86,11 +86,11 @@ def batch_configs(n: int, T: float, seed: int = 0):
 def _per_case(cfgs, workers: int | None) -> list:
     """The batch path before compiled rows (0.2): one Python call of the kernel per case, in
     chunks of 16 over a pool of worker processes."""
-    from usvtrack.sim.batch import process_pool, run_summary
+    from usvtrack.sim.batch import process_pool
 
     workers = workers or os.cpu_count() or 1
     if workers == 1:
-        return [run_summary(c) for c in cfgs]
+        return _summaries(cfgs)
     chunks = [cfgs[i:i + 16] for i in range(0, len(cfgs), 16)]
     with process_pool(workers) as pool:
         return [s for part in pool.map(_summaries, chunks) for s in part]

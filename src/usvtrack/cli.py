@@ -218,6 +218,15 @@ def _pool_options(p: argparse.ArgumentParser) -> None:
                    help=_DASK_TIMEOUT)
 
 
+def _check_pool(args: argparse.Namespace) -> None:
+    """A ``--dask`` scheduler (of :func:`_pool_options`) that cannot be reached is an error
+    before anything is created."""
+    if args.dask is not None:
+        from .studies.sweep import check_dask
+
+        check_dask(args.dask, args.dask_timeout)
+
+
 def _figure_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", default="png", choices=("png", "pdf", "svg"),
                    help="file format of the figures")
@@ -453,10 +462,7 @@ def _montecarlo(args: argparse.Namespace, cfg) -> int:
         raise ConfigError("--base", args.base, "must be one of I, II, III, IV")
     if args.cases is not None and args.cases < 2:
         raise ConfigError("--cases", args.cases, "must be an integer >= 2")
-    if args.dask is not None:
-        from .studies.sweep import check_dask
-
-        check_dask(args.dask, args.dask_timeout)
+    _check_pool(args)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ConfigError("--out", args.out, "must be a directory (a file of that name exists)")
@@ -474,10 +480,7 @@ def _benchmark(args: argparse.Namespace) -> int:
     from .studies.benchmark import load_suite, run_benchmark
 
     suite = load_suite(args.suite)
-    if args.dask is not None:
-        from .studies.sweep import check_dask
-
-        check_dask(args.dask, args.dask_timeout)
+    _check_pool(args)
     _kept[0] = (f"the finished cases are kept in {args.out}/studies/; the same command "
                 "resumes the benchmark")
     rows = run_benchmark(suite, args.out, workers=args.workers, dask=args.dask,
@@ -495,10 +498,7 @@ def _tune(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise ConfigError("--seed", args.seed, "must be an integer >= 0")
     suite = load_suite(args.suite)
-    if args.dask is not None:
-        from .studies.sweep import check_dask
-
-        check_dask(args.dask, args.dask_timeout)
+    _check_pool(args)
     _kept[0] = (f"the finished candidates are kept in {args.out}/studies/; the same command "
                 "resumes the search")
     r = run_tuning(args.controller, suite, args.out, candidates=args.candidates,
@@ -512,11 +512,10 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _sweep(args: argparse.Namespace) -> int:
     from .studies.study import load_study
-    from .studies.sweep import STORE, check_dask, run_study, stored_digest
+    from .studies.sweep import STORE, run_study, stored_digest
 
     study = load_study(args.study)  # every case valid before anything is created
-    if args.dask is not None:
-        check_dask(args.dask, args.dask_timeout)
+    _check_pool(args)
     out = Path(args.out)
     if stored_digest(out) is None:  # a directory holding a study is run_study's to judge
         check_out(out, overwrite=args.force_new)

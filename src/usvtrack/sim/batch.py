@@ -49,10 +49,14 @@ def process_pool(workers: int, initializer: Callable[[], Any] | None = None
     Workers end when the process that started them dies, however it dies (``kill -9``
     included): none is left behind idle.
     """
-    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-    return ProcessPoolExecutor(max_workers=workers,
-                               mp_context=multiprocessing.get_context(method),
+    return ProcessPoolExecutor(max_workers=workers, mp_context=_context(),
                                initializer=_start_worker, initargs=(os.getpid(), initializer))
+
+
+def _context():
+    """The package's start method: ``fork`` where the platform has it, else ``spawn``."""
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    return multiprocessing.get_context(method)
 
 
 def _start_worker(parent: int, initializer: Callable[[], Any] | None) -> None:
@@ -93,8 +97,7 @@ class ProcessStream:
     """
 
     def __init__(self, target: Callable[..., Iterator[Any]], *args: Any) -> None:
-        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        ctx = multiprocessing.get_context(method)
+        ctx = _context()
         self._recv, self._send = ctx.Pipe(duplex=False)
         self._proc = ctx.Process(target=_stream_child, daemon=True,
                                  args=(self._send, os.getpid(), target, args))
@@ -197,7 +200,7 @@ def run_rows(mod: Any, proto: tuple, P: np.ndarray, first: Scenario
 
 def run_summaries(configs: Sequence[Scenario]) -> list[dict[str, Any]]:
     """The summaries of cases that share ``Ts`` and the horizon, each group of the same
-    structure (:func:`usvtrack.sim.flat.group_key`) run as one compiled call: no Python
+    structure (:func:`usvtrack.sim.flat.scenario_group`) run as one compiled call: no Python
     between the cases of a group. The same summaries as :func:`run_summary` case by case, to
     the bit."""
     groups: dict[tuple, list[int]] = {}

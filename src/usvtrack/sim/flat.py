@@ -8,9 +8,9 @@ shares with the group's prototype. In compiled code :func:`usvtrack.core.jit.unf
 the tuple from a row, with the very types of the prototype, so the loop compiled for a single
 run is the loop that runs each row: the same function on the same values, hence the same bits.
 
-Cases are grouped by :func:`group_key`: the same loop (combination of components), the same
-nesting and number types of the arguments (hence the same numba types) and the same contents of
-their arrays.
+Cases are grouped by the key of :func:`scenario_group`: the same loop (combination of
+components), the same nesting and number types of the arguments (hence the same numba types)
+and the same contents of their arrays.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 from .simulate import KernelArgs, kernel_args
 
-__all__ = ["case_args", "flatten", "group_key", "scenario_row", "scenario_group", "PER_CASE"]
+__all__ = ["case_args", "flatten", "scenario_row", "scenario_group", "PER_CASE"]
 
 #: the fields of :class:`~usvtrack.sim.simulate.KernelArgs` that may differ between the cases of
 #: one compiled call, in the order of :func:`case_args`
@@ -60,21 +60,8 @@ def _walk(x: Any, out: list[float], shape: list | None) -> list[float]:
     return out
 
 
-def group_key(scenario: Any, args: tuple) -> tuple:
-    """Cases with equal keys run in one compiled call: the component classes and the shape of
-    ``args`` (from :func:`case_args`): its nesting, the type of each number, and the type and
-    contents of each array — what decides the compiled types and what the cases share."""
-    return _key(scenario, args)[0]
-
-
 _SLOTS = ("vessel", "reference", "disturbance", "actuator", "quantizer_u", "quantizer_r", "link",
           "thruster", "controller")
-
-
-def _key(scenario: Any, args: tuple) -> tuple[tuple, list[float]]:
-    shape: list = []
-    row = _walk(args, [], shape)
-    return (tuple(scenario.component(s) for s in _SLOTS), tuple(shape)), row
 
 
 def scenario_row(scenario: Any) -> tuple[tuple, list[float]]:
@@ -84,7 +71,12 @@ def scenario_row(scenario: Any) -> tuple[tuple, list[float]]:
 
 
 def scenario_group(scenario: Any) -> tuple[tuple, tuple, list[float]]:
-    """``(per-case arguments, group key, row)`` of one scenario, in one walk."""
+    """``(per-case arguments, group key, row)`` of one scenario, in one walk of the arguments.
+
+    Cases with equal keys run in one compiled call: the key holds the component classes and
+    the shape of the arguments — their nesting, the type of each number, and the type and
+    contents of each array — what decides the compiled types and what the cases share."""
     args = case_args(kernel_args(scenario))
-    key, row = _key(scenario, args)
-    return args, key, row
+    shape: list = []
+    row = _walk(args, [], shape)
+    return args, (tuple(scenario.component(s) for s in _SLOTS), tuple(shape)), row

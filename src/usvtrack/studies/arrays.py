@@ -31,11 +31,10 @@ from ..core.params import ConfigError, check_number
 from ..core.status import OK
 from ..sim.batch import run_rows
 from ..sim.compose import loop_module
-from ..sim.flat import case_args, flatten, group_key, scenario_row
+from ..sim.flat import scenario_group, scenario_row
 from ..sim.layout import I_STATUS
 from ..sim.metrics import may_chatter
 from ..sim.result import summary_from_kernel
-from ..sim.simulate import kernel_args
 from .study import Study
 
 __all__ = ["ArrayCases", "SPOT_EVERY", "may_chatter"]
@@ -73,8 +72,7 @@ class ArrayCases:
             return None
         base = study.base
         try:
-            base_args, row = scenario_row(base)
-            key = group_key(base, base_args)
+            base_args, key, row = scenario_group(base)
             probes = _probe_values(study)
             positions = {path: _positions(base, path, vals, row, key)
                          for path, vals in probes.items()}
@@ -143,8 +141,8 @@ class ArrayCases:
 
     def _spot(self, k: int, row: np.ndarray) -> bool:
         """True if case ``k`` built in full has exactly the array row ``row``."""
-        args = case_args(kernel_args(self.study.case(k)[0]))
-        return bool(np.array_equal(np.array(flatten(args)), row, equal_nan=True))
+        return bool(np.array_equal(np.array(scenario_row(self.study.case(k)[0])[1]), row,
+                                   equal_nan=True))
 
 
 def _probe_values(study: Study) -> dict[str, list[float]]:
@@ -170,8 +168,8 @@ def _positions(base: Any, path: str, vals: list[float], row: list[float], key: t
     found: list[int] | None = None
     for x in vals:
         s = base.set(path, x)
-        args, r = scenario_row(s)
-        if group_key(s, args) != key:
+        _args, k_s, r = scenario_group(s)
+        if k_s != key:
             return None
         r = np.array(r)
         changed = np.flatnonzero(r != ref)

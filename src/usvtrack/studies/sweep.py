@@ -33,7 +33,7 @@ from ..core.files import atomic_dir, atomic_file, check_out
 from ..core.jit import source_hash
 from ..core.params import ConfigError
 from ..outputs.tables import write_table
-from ..sim.batch import process_pool, run_summary
+from ..sim.batch import process_pool, run_summary, stop_pool
 from .arrays import ArrayCases
 from .study import Study, load_study, loads_study
 
@@ -234,7 +234,6 @@ def open_store(out: str | Path, study: Study | None = None, *, force_new: bool =
 # running cases (in any process)
 # ----------------------------------------------------------------------------------------------
 @functools.lru_cache(maxsize=4)
-@functools.lru_cache(maxsize=4)
 def _study_from(text: str, root: str, base: str) -> Study:
     return loads_study(text, root, base=loads(base), validate=False)
 
@@ -430,7 +429,7 @@ def _run_local(workers: int, job: tuple[str, str, str], chunks: list[list[int]],
                 except BaseException as exc:
                     if not isinstance(exc, Exception):  # Ctrl-C, SIGTERM: stop the workers
                         interrupted.append(exc)
-                        _stop(pool)  # now, not after their chunks
+                        stop_pool(pool)  # now, not after their chunks
                     raise
             return
         except BrokenProcessPool:
@@ -443,12 +442,6 @@ def _run_local(workers: int, job: tuple[str, str, str], chunks: list[list[int]],
             if interrupted:  # an error of the stopped pool's shutdown must not hide it
                 raise interrupted[0] from None
             raise
-
-
-def _stop(pool) -> None:
-    for proc in list(getattr(pool, "_processes", {}).values()):
-        proc.terminate()
-    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _take(it: Iterator, n: int) -> Iterable:
