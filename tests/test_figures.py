@@ -99,6 +99,41 @@ def test_reused_figures_give_the_files_of_new_ones_in_any_order(views, tmp_path)
     assert _draw_all(views, tmp_path / "again", keep=True, order=(2, 0, 1)) == fresh
 
 
+def test_tick_labels_measured_once_give_the_files_of_matplotlibs_own_measure(views, tmp_path,
+                                                                            monkeypatch):
+    once = _draw_all(views, tmp_path / "once", keep=False)
+    monkeypatch.setattr(plots, "_measure_tick_labels_once", lambda axis: None)
+    assert _draw_all(views, tmp_path / "twice", keep=False) == once
+
+
+def _aligned_pixels() -> np.ndarray:
+    fig, axes = plots._new(plots._ERRORS2)
+    axes[0].plot([0, 1], [0, 123456.0])  # wide tick labels on the upper axes only
+    axes[1].plot([0, 1], [0, 1])
+    axes[0].set_ylabel("upper")
+    axes[1].set_ylabel("lower")
+    fig.align_ylabels(axes)
+    fig.canvas.draw()
+    lower = axes[1].yaxis.label.get_window_extent().x0
+    pixels = np.asarray(fig.canvas.buffer_rgba()).copy()
+    plt.close(fig)
+    return lower, pixels
+
+
+def test_aligned_labels_are_still_measured_over_their_siblings(monkeypatch):
+    lower, once = _aligned_pixels()
+    monkeypatch.setattr(plots, "_measure_tick_labels_once", lambda axis: None)
+    lower_twice, twice = _aligned_pixels()
+    assert np.array_equal(once, twice)
+    assert lower == lower_twice
+    fig, axes = plots._new(plots._ERRORS2)  # not aligned: the lower label sits further right
+    axes[1].plot([0, 1], [0, 1])
+    axes[1].set_ylabel("lower")
+    fig.canvas.draw()
+    assert axes[1].yaxis.label.get_window_extent().x0 > lower + 5
+    plt.close(fig)
+
+
 def test_png_files_hold_the_pixels_savefig_writes(views, tmp_path):
     for stem in plots.stems_for(views[1:2]):
         path, = plots.save_views(views[1:2], tmp_path, [stem])

@@ -389,7 +389,50 @@ def _new(layout: Layout, dpi: float | None = None, pyplot: bool = True):
                         top=layout.top, wspace=layout.wspace, hspace=layout.hspace)
     axes = list(axes.ravel())
     _sparse_ticks(axes)
+    for ax in axes:
+        _measure_tick_labels_once(ax.xaxis)
+        _measure_tick_labels_once(ax.yaxis)
     return fig, axes
+
+
+def _measure_tick_labels_once(axis) -> None:
+    """Let ``axis`` measure its tick labels once per drawing instead of twice.
+
+    ``Axis.draw`` measures the labels of the ticks it draws, then places the axis label clear
+    of them (``_update_label_position``), which updates the ticks and measures the same labels
+    again through ``_get_tick_boxes_siblings``: a tenth of a figure's drawing time (measured).
+    Unless the figure aligns the labels of several axes (``Figure.align_labels``), those
+    siblings are the axis alone and the second measure equals the first, so it is reused:
+    the same boxes, the same pixels (tested).
+    """
+    cls = type(axis)
+    memo: list = []
+
+    def draw(renderer):
+        memo.clear()
+        memo.append(None)  # drawing: the next measure is kept
+        try:
+            cls.draw(axis, renderer)
+        finally:
+            memo.clear()
+
+    def ticklabel_bboxes(ticks, renderer):
+        boxes = cls._get_ticklabel_bboxes(axis, ticks, renderer)
+        if memo == [None]:
+            memo[0] = boxes
+        return boxes
+
+    def tick_boxes_siblings(renderer):
+        groups = axis.get_figure(root=False)._align_label_groups
+        name = axis._get_axis_name()
+        alone = name in groups and groups[name].get_siblings(axis.axes) == [axis.axes]
+        if memo and memo[0] is not None and alone:
+            return list(memo[0][0]), list(memo[0][1])
+        return cls._get_tick_boxes_siblings(axis, renderer)
+
+    axis.draw = draw
+    axis._get_ticklabel_bboxes = ticklabel_bboxes
+    axis._get_tick_boxes_siblings = tick_boxes_siblings
 
 
 def _reset(axes: list) -> None:
