@@ -14,15 +14,20 @@ Two questions, each answered against libm in the same run:
    package, the same stage structure as :func:`usvtrack.sim.loop.rk4_step` without the
    disturbance and the stage rotation) over ``n`` vehicles in structure-of-arrays form, with
    libm's ``cos``/``sin`` and with the branch-free ones. It also counts packed (ymm/zmm)
-   instructions and calls in the compiled block, to show whether LLVM vectorised across
-   vehicles.
+   instructions in the compiled block, to show whether LLVM vectorised across vehicles.
+3. **A whole control sample in a block**: the paper's law, the disturbance and the RK4 step
+   of the package's own kernels, vehicle after vehicle against all vehicles advanced together
+   at each sample (each vehicle's state carried in a row between samples).
 
 Measured here (2026-12-14, 2 cores, AVX-512; docs/speed.md): the branch-free ``exp`` is 1.9
 against libm's 8.6 ns an element, ``cos`` and ``sin`` 11.5 against 20.8, both within 1 ulp of
 libm on the sampled ranges. The vehicle block did not vectorise with them (no packed
-instruction in the loop, though it holds no call): LLVM declined the loop over vehicles. But the
+instruction in the compiled block): LLVM declined the loop over vehicles. But the
 block alone, with libm, costs 66–71 ns a vehicle-step at n = 1024 against 128 ns for one
-vehicle: independent vehicles in one loop fill the latency chain of one.
+vehicle: independent vehicles in one loop fill the latency chain of one. That does not carry
+over to a whole control sample (third table): the paper's law, the disturbance and the RK4
+step cost about 280 ns a vehicle-sample one vehicle after the other and the same in a block,
+with the same bits. A sample is too long for the core to overlap one vehicle with the next.
 
 Nothing here is used by the package yet; it is the measurement the next step is planned from
 (see docs/speed.md, "What stands between these numbers and the ceiling").
@@ -37,11 +42,13 @@ import time
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 import usvtrack
+from usvtrack.core.jit import unflatten
 from usvtrack.models.reference import target_rhs
 from usvtrack.models.vessel import paper_rhs
+from usvtrack.sim import loop as L
 from usvtrack.sim.simulate import kernel_args
 
 
@@ -204,7 +211,7 @@ def _block(cos_sin):
     return block
 
 
-def block_table(sizes=(1, 8, 1024)) -> list[tuple[str, int, float, int, int]]:
+def block_table(sizes=(1, 8, 1024)) -> list[tuple[str, int, float, int]]:
     a = kernel_args(usvtrack.paper_scenario("I"))
     rows = []
     for name, cs in (("libm", libm_cos_sin), ("branch-free", bf_cos_sin)):
@@ -214,11 +221,99 @@ def block_table(sizes=(1, 8, 1024)) -> list[tuple[str, int, float, int, int]]:
             X[2], X[6], X[8] = 0.45, 0.5, 0.05
             steps = max(10, 2_000_000 // n)
             dt = _best(blk, X, steps, 0.001, a.pv, a.pr, reps=3)
-            rows.append((name, n, dt / (steps * n) * 1e9, 0, 0))
+            rows.append((name, n, dt / (steps * n) * 1e9, -1))
         asm = blk.inspect_asm(blk.signatures[0])
-        packed = len(re.findall(r"\bv\w+pd\b[^\n]*[yz]mm", asm))
-        calls = len(re.findall(r"\bcall", asm))
-        rows[-1] = rows[-1][:3] + (packed, calls)
+        rows[-1] = rows[-1][:3] + (len(re.findall(r"\bv\w+pd\b[^\n]*[yz]mm", asm)),)
+    return rows
+
+
+def put(row, off, value):  # pragma: no cover - replaced by the overload in compiled code
+    """Write the numbers of the nested tuple ``value`` into ``row[off:]`` (the order of
+    :func:`usvtrack.core.jit.unflatten`); returns the next offset."""
+    raise NotImplementedError
+
+
+def _put_lines(ty, expr: str, count: list[int], lines: list[str]) -> None:
+    if isinstance(ty, types.BaseTuple):
+        for i, t in enumerate(ty.types):
+            _put_lines(t, f"{expr}[{i}]", count, lines)
+    elif isinstance(ty, (types.Boolean, types.Integer, types.Float)):
+        lines.append(f"    row[off + {count[0]}] = {expr}")
+        count[0] += 1
+
+
+@overload(put)
+def _put(row, off, value):
+    count, lines = [0], []
+    _put_lines(value, "value", count, lines)
+    src = ("def impl(row, off, value):\n" + "\n".join(lines or ["    pass"])
+           + f"\n    return off + {count[0]}\n")
+    ns: dict = {}
+    exec(src, ns)  # noqa: S102 - generated from the type alone
+    return ns["impl"]
+
+
+@njit(error_model="numpy")
+def _first(a):
+    xs = L.initial_state(a.eta_nu0, a.pr)
+    ref, eta_nu, track = L._measure(0.0, xs, a.pr, a.pf)
+    _status, _detail, cs = L.controller_init(0.0, eta_nu, ref, track, a.pm, a.pc)
+    return (xs, cs)
+
+
+@njit(error_model="numpy")
+def _sample(k, Ts, carry, a):
+    """A control sample of the package's own kernels (the paper's law, its disturbance and the
+    RK4 step; quantizers, link and book-keeping left out)."""
+    xs, cs = carry
+    t = k * Ts
+    ref, eta_nu, track = L._measure(t, xs, a.pr, a.pf)
+    _st, _det, tau_u, tau_r, _sig, cs_next = L.controller_step(t, Ts, eta_nu, ref, track, cs,
+                                                               a.pm, a.pc)
+    w = L.disturbance_stages(t, Ts, (), a.pd)
+    return (L.rk4_step(t, Ts, xs, (tau_u, 0.0, tau_r), w, a.pv, a.pr), cs_next)
+
+
+@njit(error_model="numpy")
+def _one_by_one(B, N, Ts, a, out):
+    for i in range(B):
+        c = _first(a)
+        for k in range(N):
+            c = _sample(k, Ts, c, a)
+        out[i] = c[0][0]
+
+
+@njit(error_model="numpy")
+def _in_block(B, N, Ts, a, out):
+    c0 = _first(a)
+    C = np.empty((B, 64))
+    for i in range(B):
+        put(C[i], 0, c0)
+    for k in range(N):
+        for i in range(B):
+            c, _ = unflatten(c0, C[i], 0)
+            put(C[i], 0, _sample(k, Ts, c, a))
+    for i in range(B):
+        c, _ = unflatten(c0, C[i], 0)
+        out[i] = c[0][0]
+
+
+def sample_table(sizes=(1, 64, 1024)) -> list[tuple[int, float, float, bool]]:
+    """ns per vehicle-sample of the closed loop's kernels, vehicle after vehicle against all
+    vehicles advanced together at each sample (the state carried in rows), and whether both
+    give the same bits."""
+    s = usvtrack.paper_scenario("I")
+    a, Ts = kernel_args(s), s.simulation.Ts
+    out1, out2 = np.empty(max(sizes)), np.empty(max(sizes))
+    _one_by_one(2, 10, Ts, a, out1)
+    _in_block(2, 10, Ts, a, out2)
+    rows = []
+    for B in sizes:
+        N = max(200, 1_000_000 // B)
+        t1 = _best(_one_by_one, B, N, Ts, a, out1, reps=3)
+        t2 = _best(_in_block, B, N, Ts, a, out2, reps=3)
+        rows.append((B, t1 / (B * N) * 1e9, t2 / (B * N) * 1e9,
+                     bool(np.array_equal(out1[:B], out2[:B]))))
     return rows
 
 
@@ -228,11 +323,16 @@ def main() -> None:
     for name, t1, t2, ulp in math_table():
         print(f"| {name} | {t1:.2f} | {t2:.2f} | {ulp:.1f} |")
     print()
-    print("| vessel RK4 step over n vehicles | n | ns per vehicle-step | packed ops | calls |")
+    print("| vessel RK4 step over n vehicles | n | ns per vehicle-step | packed ops in the block |")
+    print("|---|---|---|---|")
+    for name, n, ns, packed in block_table():
+        print(f"| {name} cos/sin | {n} | {ns:.1f} | {packed if packed >= 0 else ''} |")
+    print()
+    print("| control sample (paper's law, disturbance, RK4) | vehicles | one by one [ns] | "
+          "in a block [ns] | same bits |")
     print("|---|---|---|---|---|")
-    for name, n, ns, packed, calls in block_table():
-        extra = f"{packed} | {calls}" if packed or calls else " | "
-        print(f"| {name} cos/sin | {n} | {ns:.1f} | {extra} |")
+    for B, t1, t2, same in sample_table():
+        print(f"| Scenario I | {B} | {t1:.1f} | {t2:.1f} | {same} |")
 
 
 if __name__ == "__main__":
