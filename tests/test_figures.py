@@ -186,10 +186,49 @@ def test_a_signal_ends_paper_in_one_line_with_nothing_written(tmp_path, sig, cod
     assert _left(tmp_path) == []
 
 
+_WHO_LOADS = (
+    "import sys\nimport usvtrack.outputs.paper_runs as pr\nimport usvtrack.outputs.report as r\n"
+    "sim, draw, render = pr._simulate, r._draw, r.render_report\n"
+    "def simulate(*a):\n"
+    "    out = sim(*a)\n"
+    "    assert 'matplotlib' not in sys.modules, 'matplotlib in the simulation process'\n"
+    "    return out\n"
+    "def drawn(*a):\n"
+    "    assert 'numba' not in sys.modules, 'numba in a drawing process'\n"
+    "    return draw(*a)\n"
+    "def rendered(*a):\n"
+    "    print('numba here:', 'numba' in sys.modules, 'usvtrack.config' in sys.modules)\n"
+    "    return render(*a)\n"
+    "pr._simulate, r._draw, r.render_report = simulate, drawn, rendered\n")
+
+
+def test_paper_loads_numba_and_matplotlib_each_in_one_process_only(tmp_path):
+    """The simulation process imports no matplotlib; this process and the drawing processes
+    no numba and no Scenario (what lets them start on both cores at once, docs/speed.md)."""
+    proc = _paper(tmp_path, _WHO_LOADS)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert "numba here: False False" in out
+    assert len(list((tmp_path / "paper").rglob("*.png"))) == 68
+
+
+def test_figure_settings_known_without_matplotlib_are_those_plots_writes_with():
+    code = ("import sys\nfrom usvtrack.outputs.report import _figure_settings as f\n"
+            "known = [f(None), f('paper')]\nassert 'matplotlib' not in sys.modules\n"
+            "from usvtrack.outputs import plots\n"
+            "used = [(plots._save_dpi(), plots._OPTIONS['scale'])]\n"
+            "plots.figure_options('svg', 'paper')\n"
+            "used.append((plots._save_dpi(), plots._OPTIONS['scale']))\n"
+            "print(known == used, known)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.startswith("True [(130.0, 1.0), (130.0, 0.5)]"), out
+
+
 _FAIL_FIG8 = ("import os\nimport usvtrack.outputs.plots as p\n"
               "layout, draw = p._SPECS['fig8_forces']\n"
               "def failing(axes, views):\n"
-              "    if views[0].config.name == 'paper-II':  # not the warm-up\n"
+              "    if views[0].name == 'paper-II':  # not the warm-up\n"
               "        {}\n"
               "    draw(axes, views)\n"
               "p._SPECS['fig8_forces'] = (layout, failing)\n")
@@ -199,7 +238,7 @@ _FAIL_FIG8 = ("import os\nimport usvtrack.outputs.plots as p\n"
     (_FAIL_FIG8.format("raise OSError(28, 'No space left on device')"),
      ("paper-II/fig8_forces", "OSError", "No space left")),
     (_FAIL_FIG8.format("os._exit(3)"), ("figures", "drawing process died")),
-    ("import usvtrack.outputs.report as r\n"
+    ("import usvtrack.outputs.paper_runs as r\n"
      "def failing(cfg, res): raise MemoryError('record')\nr._record = failing",
      ("simulation process failed", "MemoryError")),
 ])

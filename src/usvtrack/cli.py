@@ -55,6 +55,26 @@ _DASK = "tcp://HOST:PORT of a Dask scheduler, or local:N for a LocalCluster of N
 _DASK_TIMEOUT = "seconds to wait for the Dask scheduler before giving up"
 
 
+def _add_paper(sub) -> None:
+    pp = sub.add_parser("paper", help="run the paper's four scenarios and write report.md")
+    pp._sub = "paper"
+    pp.add_argument("--out", required=True, help="output directory (absent or empty)")
+    pp.add_argument("--csv-every", type=_positive_int, default=10, metavar="N",
+                    help="keep every N-th sample in each timeseries.csv (metrics and figures "
+                    "use every sample)")
+    pp.add_argument("--no-figures", action="store_true", help="skip the figures")
+    pp.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    _figure_options(pp)
+
+
+def _paper_parser() -> argparse.ArgumentParser:
+    """The parser of ``usvtrack paper`` alone: the full one imports the configuration (for the
+    presets' names in its help), which ``usvtrack paper`` leaves to its simulation process."""
+    p = _Parser(prog="usvtrack", description=__doc__.split("\n")[0])
+    _add_paper(p.add_subparsers(dest="cmd", required=True, parser_class=_Parser))
+    return p
+
+
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
     from .config import PRESETS
@@ -87,15 +107,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     _figure_options(r)
 
-    pp = sub.add_parser("paper", help="run the paper's four scenarios and write report.md")
-    pp._sub = "paper"
-    pp.add_argument("--out", required=True, help="output directory (absent or empty)")
-    pp.add_argument("--csv-every", type=_positive_int, default=10, metavar="N",
-                    help="keep every N-th sample in each timeseries.csv (metrics and figures "
-                    "use every sample)")
-    pp.add_argument("--no-figures", action="store_true", help="skip the figures")
-    pp.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
-    _figure_options(pp)
+    _add_paper(sub)
 
     ls = sub.add_parser("presets", help="list the built-in presets")
     ls._sub = "presets"
@@ -280,9 +292,11 @@ def main(argv: list[str] | None = None) -> int:
         if len(argv) >= 2 and argv[0] == "sweep" and argv[1] in ("rerun", "export", "report"):
             args = _sweep_parser(argv[1]).parse_args(argv[2:])
             args.cmd = f"sweep-{argv[1]}"
+        elif argv[:1] == ["paper"]:
+            args = _paper_parser().parse_args(argv)
         else:
             args = _parser().parse_args(argv)
-        if hasattr(args, "style"):
+        if hasattr(args, "style") and args.cmd != "paper":  # paper: after its first process
             from .outputs.plots import figure_options
 
             figure_options(args.format, args.style)
@@ -335,6 +349,15 @@ def _exit(code: int) -> None:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
+    if args.cmd == "paper":  # before the numerics are imported: see outputs.report._Paper
+        from .outputs.report import run_paper
+
+        check_out(args.out, args.overwrite)
+        with atomic_dir(args.out, args.overwrite) as tmp:
+            run_paper(tmp, csv_every=args.csv_every, figures=not args.no_figures,
+                      format=args.format, style=args.style,
+                      echo=lambda s: print(s.replace(str(tmp), args.out)))
+        return 0
     from . import config as cfg
 
     if args.cmd == "presets":
@@ -361,14 +384,6 @@ def _dispatch(args: argparse.Namespace) -> int:
         return 0
     if args.cmd == "run":
         return _run(args, cfg)
-    if args.cmd == "paper":
-        from .outputs.report import run_paper
-
-        check_out(args.out, args.overwrite)
-        with atomic_dir(args.out, args.overwrite) as tmp:
-            run_paper(tmp, csv_every=args.csv_every, figures=not args.no_figures,
-                      echo=lambda s: print(s.replace(str(tmp), args.out)))
-        return 0
     if args.cmd == "compare":
         from .studies.compare import compare, variant
 

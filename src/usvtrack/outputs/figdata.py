@@ -7,7 +7,10 @@ that fix a robust y-range exactly (:func:`percentiles`), the path in the x-y pla
 windows of the forces. It is a few hundred kB whatever the length of the run, so it travels cheaply
 to the processes that draw figures in parallel, and overlays of several runs need no run twice.
 
-No matplotlib here; :mod:`usvtrack.outputs.plots` draws from these.
+No matplotlib here, and no Scenario in a view: :mod:`usvtrack.outputs.plots` draws from these, in
+processes that need neither numba nor the configuration classes (``usvtrack paper`` starts its
+drawing processes before they are imported). The layouts of the figures are here too, since a
+trace is decimated to the pixel width of the axes it is drawn on.
 """
 
 from __future__ import annotations
@@ -15,12 +18,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import numpy as np
 
 __all__ = ["Layout", "envelope", "Trace", "trace", "tail_length", "percentiles", "Zoom",
-           "RunView", "ROBUST_PERCENT"]
+           "RunView", "ROBUST_PERCENT", "view", "NEEDS", "SAVE_DPI", "SCALES"]
+
+#: resolution of the saved figures [dpi] (matplotlib's ``savefig.dpi``, set by the plots module)
+SAVE_DPI = 130.0
+#: scale of the figure sizes by style (``figure_options``)
+SCALES = {"default": 1.0, "paper": 0.5}
 
 #: the robust y-range of a time series keeps the samples between these percentiles
 ROBUST_PERCENT = (0.2, 99.8)
@@ -172,8 +179,8 @@ class RunView:
 
     Attributes
     ----------
-    config : Scenario
-        The run's configuration.
+    name : str
+        The run's name (its configuration's).
     status : str
         Its status.
     t_end : float
@@ -191,9 +198,14 @@ class RunView:
         where a trajectory figure is wanted.
     zooms : mapping
         Command name (``tau_u``, ``tau_r``) -> :class:`Zoom`.
+    target : bool
+        Whether its reference is the paper's virtual target (the trajectory's legend).
+    bound : Trace or None
+        The prescribed bound ``b1(t)`` of its configuration at 2001 times over ``[0, T]`` of
+        the runs it is drawn with (where ``R_e`` is drawn).
     """
 
-    config: Any
+    name: str
     status: str
     t_end: float
     t_last: float
@@ -202,6 +214,8 @@ class RunView:
     traces: Mapping[str, Trace] = field(default_factory=dict)
     path: Mapping[str, np.ndarray] = field(default_factory=dict)
     zooms: Mapping[str, Zoom] = field(default_factory=dict)
+    target: bool = True
+    bound: Trace | None = None
 
     @property
     def ok(self) -> bool:
@@ -210,7 +224,7 @@ class RunView:
     @property
     def label(self) -> str:
         """Legend label: the run's name, and how and when it ended if it failed."""
-        name = self.config.name
+        name = self.name
         return name if self.ok else f"{name} ({self.status} at {self.t_end:.1f} s)"
 
     def __contains__(self, name: str) -> bool:
@@ -218,6 +232,136 @@ class RunView:
 
     def only(self, traces: Sequence[str] = (), path: bool = False,
              zooms: bool = False) -> RunView:
-        """A copy holding only the named traces, and the path and zooms if asked for."""
+        """A copy holding only the named traces (and the bound with ``R_e``), and the path and
+        zooms if asked for."""
         return replace(self, traces={k: self.traces[k] for k in traces if k in self.traces},
-                       path=self.path if path else {}, zooms=self.zooms if zooms else {})
+                       path=self.path if path else {}, zooms=self.zooms if zooms else {},
+                       bound=self.bound if "R_e" in traces else None)
+
+
+# ----------------------------------------------------------------------------------------------
+# the layouts of the figures, and what they need of a run
+# ----------------------------------------------------------------------------------------------
+TRAJECTORY = Layout((6.4, 5.6), left=0.12, right=0.97, bottom=0.09, top=0.93)
+ERRORS3 = Layout((7.2, 8.0), rows=3, left=0.11, right=0.97, bottom=0.07, top=0.95, hspace=0.12,
+                 heights=(1.2, 1.0, 1.0), sharex=True)
+ERRORS2 = Layout((7.2, 5.6), rows=2, left=0.11, right=0.97, bottom=0.07, top=0.95, hspace=0.12,
+                 sharex=True)
+TWO_PANEL = Layout((7.2, 5.6), rows=2, left=0.13, right=0.97, bottom=0.09, top=0.93,
+                   hspace=0.12, sharex=True)
+FORCES = Layout((10.0, 6.4), rows=2, cols=2, left=0.08, right=0.98, bottom=0.08, top=0.93,
+                wspace=0.22, hspace=0.3, widths=(2.0, 1.0))
+OVERLAY = Layout((7.2, 3.6), left=0.12, right=0.98, bottom=0.14, top=0.95)
+
+#: two-panel figures: (top signal, its label), (bottom signal, its label), title
+PANELS = {
+    "fig4_velocity_errors": (("u_e", "u_e [m/s]"), ("r_e", "r_e [rad/s]"),
+                             "Velocity tracking errors (surge, yaw)"),
+    **{stem: ((a, a + " [-]"), (b, b + " [-]"), f"Adaptive estimates {a}, {b}")
+       for stem, a, b in (("fig5_lambda_hat", "lambda1_hat", "lambda2_hat"),
+                          ("fig6_D_hat", "D1_hat", "D2_hat"),
+                          ("fig7_beta_hat", "beta1_hat", "beta2_hat"))},
+}
+#: the quantized channels of Figure 8: (command, sent value, label)
+CHANNELS = (("tau_u", "Q_tau_u", "tau_u [-]"), ("tau_r", "Q_tau_r", "tau_r [-]"))
+
+#: file stem -> the signals the figure needs; a figure whose signals a run does not record (a
+#: controller without λ̂ has no Figure 5) is skipped, not faked
+NEEDS = {
+    "fig2_trajectory": ("x", "y", "x_d", "y_d"),
+    "fig3_position_errors": ("R_e",),
+    "fig4_velocity_errors": ("u_e", "r_e"),
+    "fig5_lambda_hat": ("lambda1_hat", "lambda2_hat"),
+    "fig6_D_hat": ("D1_hat", "D2_hat"),
+    "fig7_beta_hat": ("beta1_hat", "beta2_hat"),
+    "fig8_forces": ("tau_u", "tau_r", "Q_tau_u", "Q_tau_r"),
+}
+#: samples of the drawn bound b1(t)
+BOUND_SAMPLES = 2001
+
+
+def _signals(stem: str, result, px) -> list[tuple[str, int, bool]]:
+    """(signal, pixel columns of its axes, robust y-range) of the time series of ``stem``."""
+    if stem == "fig3_position_errors":
+        return [(n, px(ERRORS3), False) for n in ("R_e", "psi_e") if n in result]
+    if stem in PANELS:
+        return [(n, px(TWO_PANEL), True) for n, _label in PANELS[stem][:2]]
+    return []
+
+
+def view(result, stems: Sequence[str] | None = None, *, overlay_rows: int | None = None,
+         signals: Sequence[str] = (), horizon: float | None = None, dpi: float = SAVE_DPI,
+         scale: float = 1.0) -> RunView:
+    """What the figures ``stems`` (default: every figure the run has the signals for) and the
+    overlays of ``signals`` draw of ``result`` (a :class:`~usvtrack.Result`), saved at ``dpi``
+    with sizes scaled by ``scale``.
+
+    ``overlay_rows`` bounds the rows of all the runs it may be overlaid with, itself included
+    (robust y-ranges of overlays are then exact); default: its own rows. ``horizon``: the
+    longest horizon of those runs, over which the bound is drawn (default: its own).
+    """
+    stems = [s for s in (NEEDS if stems is None else stems)
+             if all(n in result for n in NEEDS[s])]
+
+    def px(layout: Layout, col: int = 0) -> int:
+        return layout.columns(col, scale=scale, dpi=dpi)
+
+    want: dict[str, tuple[int, bool]] = {}
+    pairs = [p for s in stems for p in _signals(s, result, px)]
+    pairs += [(n, px(OVERLAY), n != "R_e") for n in signals]
+    for name, cols, robust in pairs:
+        c0, r0 = want.get(name, (0, False))
+        want[name] = (max(c0, cols), r0 or robust)
+    tail = tail_length(max(overlay_rows or 0, len(result)), ROBUST_PERCENT[0])
+    traces = {n: trace(result.t, result[n], c, tail if robust else 0)
+              for n, (c, robust) in want.items()}
+    cfg = result.config
+    return RunView(
+        cfg.name, result.status, float(result.summary["t_end"]),
+        float(result.t[-1]) if len(result) else 0.0, len(result), frozenset(result.names),
+        traces, _path(result) if "fig2_trajectory" in stems else {},
+        {raw: _zoom(result, raw, q, px) for raw, q, _u in CHANNELS}
+        if "fig8_forces" in stems else {},
+        target=cfg.component_name("reference") == "target",
+        bound=_bound(cfg, horizon) if "R_e" in traces else None)
+
+
+def _bound(cfg, horizon: float | None) -> Trace:
+    """``b1(t)`` of ``cfg`` at :data:`BOUND_SAMPLES` times over ``[0, horizon]``."""
+    from ..control.funnel import b1  # a Result exists: the numerics are loaded already
+
+    tt = np.linspace(0.0, cfg.simulation.T if horizon is None else horizon, BOUND_SAMPLES)
+    return Trace(tt, b1(tt, cfg.performance), tt.size)
+
+
+def _path(r) -> dict[str, np.ndarray]:
+    out = {n: np.ascontiguousarray(r[n][::10]) for n in ("x", "y", "x_d", "y_d")}
+    out.update(x_end=r["x"][-1:].copy(), y_end=r["y"][-1:].copy())
+    return out
+
+
+def _zoom_window(t: np.ndarray, q: np.ndarray, steps: int = 12) -> tuple[float, float]:
+    """A window from mid-run that holds about ``steps`` changes of the sent value."""
+    if t.size < 2:
+        return 0.0, 1.0
+    mid = np.searchsorted(t, 0.5 * t[-1])
+    ch = np.flatnonzero(q[mid + 1:] != q[mid:-1]) + mid + 1
+    if ch.size < 2:
+        return float(t[mid]), float(min(t[-1], t[mid] + 4.0))
+    a = max(mid, ch[0] - 1)
+    b = ch[min(steps, ch.size - 1)]
+    pad = max(1, (b - a) // 10)
+    return float(t[max(0, a - pad)]), float(t[min(t.size - 1, b + pad)])
+
+
+def _zoom(r, raw: str, q: str, px) -> Zoom:
+    z0, z1 = _zoom_window(r.t, r[q])
+    m = (r.t >= z0) & (r.t <= z1)
+    ylim = None
+    if len(r):
+        lo, hi = np.percentile(r[raw], [1, 99])
+        pad = 0.25 * (hi - lo + 1e-12)
+        ylim = (float(lo - pad), float(hi + pad))
+    main, zoom = px(FORCES, 0), px(FORCES, 1)
+    return Zoom(trace(r.t, r[raw], main), trace(r.t, r[q], main), (z0, z1),
+                trace(r.t[m], r[raw][m], zoom), trace(r.t[m], r[q][m], zoom), ylim)

@@ -16,7 +16,6 @@ import struct
 import zlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import matplotlib
@@ -28,10 +27,15 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import AutoLocator, MaxNLocator  # noqa: E402
 
-from ..control.funnel import PerformanceParams  # noqa: E402
-from ..control.funnel import b1 as b1_of_t  # noqa: E402
 from ..core.params import ConfigError  # noqa: E402
 from ..sim.result import Result  # noqa: E402
+from . import figdata  # noqa: E402
+from .figdata import CHANNELS as _CHANNELS  # noqa: E402
+from .figdata import ERRORS2 as _ERRORS2  # noqa: E402
+from .figdata import ERRORS3 as _ERRORS3  # noqa: E402
+from .figdata import FORCES as _FORCES  # noqa: E402
+from .figdata import OVERLAY as _OVERLAY  # noqa: E402
+from .figdata import PANELS as _PANELS  # noqa: E402
 from .figdata import (  # noqa: E402, F401  (envelope: re-exported)
     ROBUST_PERCENT,
     Layout,
@@ -43,6 +47,8 @@ from .figdata import (  # noqa: E402, F401  (envelope: re-exported)
     tail_length,
     trace,
 )
+from .figdata import TRAJECTORY as _TRAJECTORY  # noqa: E402
+from .figdata import TWO_PANEL as _TWO_PANEL  # noqa: E402
 
 __all__ = ["plot_trajectory", "plot_position_errors", "plot_velocity_errors", "plot_estimates",
            "plot_forces", "save_figures", "save_overview", "save_views", "view", "for_figure",
@@ -51,7 +57,7 @@ __all__ = ["plot_trajectory", "plot_position_errors", "plot_velocity_errors", "p
 
 plt.rcParams.update({
     "figure.dpi": 110,
-    "savefig.dpi": 130,
+    "savefig.dpi": figdata.SAVE_DPI,
     "axes.grid": True,
     "grid.alpha": 0.3,
 })
@@ -92,7 +98,7 @@ def figure_options(format: str = "png", style: str = "default") -> None:
     if style not in STYLES:
         raise ConfigError("--style", style, f"must be one of {', '.join(STYLES)}")
     _OPTIONS["format"] = format
-    _OPTIONS["scale"] = 0.5 if style == "paper" else 1.0
+    _OPTIONS["scale"] = figdata.SCALES[style]
     plt.rcParams.update(_PAPER_STYLE if style == "paper" else _DEFAULT_STYLE)
 
 
@@ -113,100 +119,12 @@ def _save_dpi() -> float:
 # ----------------------------------------------------------------------------------------------
 # layouts, and what the figures need of a run
 # ----------------------------------------------------------------------------------------------
-_TRAJECTORY = Layout((6.4, 5.6), left=0.12, right=0.97, bottom=0.09, top=0.93)
-_ERRORS3 = Layout((7.2, 8.0), rows=3, left=0.11, right=0.97, bottom=0.07, top=0.95, hspace=0.12,
-                  heights=(1.2, 1.0, 1.0), sharex=True)
-_ERRORS2 = Layout((7.2, 5.6), rows=2, left=0.11, right=0.97, bottom=0.07, top=0.95, hspace=0.12,
-                  sharex=True)
-_TWO_PANEL = Layout((7.2, 5.6), rows=2, left=0.13, right=0.97, bottom=0.09, top=0.93,
-                    hspace=0.12, sharex=True)
-_FORCES = Layout((10.0, 6.4), rows=2, cols=2, left=0.08, right=0.98, bottom=0.08, top=0.93,
-                 wspace=0.22, hspace=0.3, widths=(2.0, 1.0))
-_OVERLAY = Layout((7.2, 3.6), left=0.12, right=0.98, bottom=0.14, top=0.95)
-
-#: two-panel figures: (top signal, its label), (bottom signal, its label), title
-_PANELS = {
-    "fig4_velocity_errors": (("u_e", "u_e [m/s]"), ("r_e", "r_e [rad/s]"),
-                             "Velocity tracking errors (surge, yaw)"),
-    **{stem: ((a, a + " [-]"), (b, b + " [-]"), f"Adaptive estimates {a}, {b}")
-       for stem, a, b in (("fig5_lambda_hat", "lambda1_hat", "lambda2_hat"),
-                          ("fig6_D_hat", "D1_hat", "D2_hat"),
-                          ("fig7_beta_hat", "beta1_hat", "beta2_hat"))},
-}
-_CHANNELS = (("tau_u", "Q_tau_u", "tau_u [-]"), ("tau_r", "Q_tau_r", "tau_r [-]"))
-
-
-def _columns(layout: Layout, col: int = 0) -> int:
-    return layout.columns(col, scale=_OPTIONS["scale"], dpi=_save_dpi())
-
-
-def _signals(stem: str, result) -> list[tuple[str, int, bool]]:
-    """(signal, pixel columns of its axes, robust y-range) of the time series of ``stem``."""
-    if stem == "fig3_position_errors":
-        return [(n, _columns(_ERRORS3), False) for n in ("R_e", "psi_e") if n in result]
-    if stem in _PANELS:
-        return [(n, _columns(_TWO_PANEL), True) for n, _label in _PANELS[stem][:2]]
-    return []
-
-
 def view(result: Result, stems: Sequence[str] | None = None, *, overlay_rows: int | None = None,
-         signals: Sequence[str] = ()) -> RunView:
-    """What the figures ``stems`` (default: every figure the run has the signals for) and the
-    overlays of ``signals`` draw of ``result``.
-
-    ``overlay_rows`` bounds the rows of all the runs it may be overlaid with, itself included
-    (robust y-ranges of overlays are then exact); default: its own rows.
-    """
-    stems = [s for s in (FIGURES if stems is None else stems)
-             if all(n in result for n in FIGURES[s][1])]
-    want: dict[str, tuple[int, bool]] = {}
-    pairs = [p for s in stems for p in _signals(s, result)]
-    pairs += [(n, _columns(_OVERLAY), n != "R_e") for n in signals]
-    for name, cols, robust in pairs:
-        c0, r0 = want.get(name, (0, False))
-        want[name] = (max(c0, cols), r0 or robust)
-    tail = tail_length(max(overlay_rows or 0, len(result)), ROBUST_PERCENT[0])
-    traces = {n: trace(result.t, result[n], c, tail if robust else 0)
-              for n, (c, robust) in want.items()}
-    return RunView(
-        result.config, result.status, float(result.summary["t_end"]),
-        float(result.t[-1]) if len(result) else 0.0, len(result), frozenset(result.names),
-        traces, _path(result) if "fig2_trajectory" in stems else {},
-        {raw: _zoom(result, raw, q) for raw, q, _u in _CHANNELS} if "fig8_forces" in stems
-        else {})
-
-
-def _path(r: Result) -> dict[str, np.ndarray]:
-    out = {n: np.ascontiguousarray(r[n][::10]) for n in ("x", "y", "x_d", "y_d")}
-    out.update(x_end=r["x"][-1:].copy(), y_end=r["y"][-1:].copy())
-    return out
-
-
-def _zoom_window(t: np.ndarray, q: np.ndarray, steps: int = 12) -> tuple[float, float]:
-    """A window from mid-run that holds about ``steps`` changes of the sent value."""
-    if t.size < 2:
-        return 0.0, 1.0
-    mid = np.searchsorted(t, 0.5 * t[-1])
-    ch = np.flatnonzero(q[mid + 1:] != q[mid:-1]) + mid + 1
-    if ch.size < 2:
-        return float(t[mid]), float(min(t[-1], t[mid] + 4.0))
-    a = max(mid, ch[0] - 1)
-    b = ch[min(steps, ch.size - 1)]
-    pad = max(1, (b - a) // 10)
-    return float(t[max(0, a - pad)]), float(t[min(t.size - 1, b + pad)])
-
-
-def _zoom(r: Result, raw: str, q: str) -> Zoom:
-    z0, z1 = _zoom_window(r.t, r[q])
-    m = (r.t >= z0) & (r.t <= z1)
-    ylim = None
-    if len(r):
-        lo, hi = np.percentile(r[raw], [1, 99])
-        pad = 0.25 * (hi - lo + 1e-12)
-        ylim = (float(lo - pad), float(hi + pad))
-    main, zoom = _columns(_FORCES, 0), _columns(_FORCES, 1)
-    return Zoom(trace(r.t, r[raw], main), trace(r.t, r[q], main), (z0, z1),
-                trace(r.t[m], r[raw][m], zoom), trace(r.t[m], r[q][m], zoom), ylim)
+         signals: Sequence[str] = (), horizon: float | None = None) -> RunView:
+    """:func:`usvtrack.outputs.figdata.view` at the resolution and scale of the figures this
+    module writes (:func:`figure_options`)."""
+    return figdata.view(result, stems, overlay_rows=overlay_rows, signals=signals,
+                        horizon=horizon, dpi=_save_dpi(), scale=_OPTIONS["scale"])
 
 
 def for_figure(v: RunView, stem: str) -> RunView:
@@ -224,8 +142,9 @@ def _views(results, stems: Sequence[str], signals: Sequence[str] = ()) -> list[R
     """Views of ``results`` (Results or views, one or several) for the figures ``stems``."""
     items = [results] if isinstance(results, (Result, RunView)) else list(results)
     rows = sum(len(r) if isinstance(r, Result) else r.rows for r in items)
-    return [r if isinstance(r, RunView) else view(r, stems, overlay_rows=rows, signals=signals)
-            for r in items]
+    horizon = max((r.config.simulation.T for r in items if isinstance(r, Result)), default=None)
+    return [r if isinstance(r, RunView) else
+            view(r, stems, overlay_rows=rows, signals=signals, horizon=horizon) for r in items]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -252,7 +171,7 @@ def _draw_trajectory(axes: list, views: list[RunView]) -> None:
         ax.plot(p["x"][:1], p["y"][:1], "o", color=c, ms=5)
         if not v.ok and v.rows:
             ax.plot(p["x_end"], p["y_end"], "x", color=c, ms=8, mew=2)
-    target = longest.config.component_name("reference") == "target"
+    target = longest.target
     ax.plot(longest.path["x_d"], longest.path["y_d"], color="k", ls=(0, (4, 3)), lw=1.4,
             label="virtual target" if target else "reference", zorder=5)
     ax.set_xlabel("x [m]")
@@ -267,9 +186,7 @@ def _draw_position_errors(axes: list, views: list[RunView]) -> None:
     ``ψ_e`` where the controller records it."""
     a1, a2 = axes[0], axes[1]
     a3 = axes[2] if len(axes) > 2 else None
-    T = max(v.config.simulation.T for v in views)
-    tt = np.linspace(0.0, T, 2001)
-    b = b1_of_t(tt, views[0].config.performance)
+    tt, b = views[0].bound.t, views[0].bound.y  # over the longest horizon of the views
     a1.plot(tt, b, "k--", lw=1.2, label="±b1(t)")
     a1.plot(tt, -b, "k--", lw=1.2)
     a2.semilogy(tt, b, "k--", lw=1.2, label="b1(t)")
@@ -342,7 +259,7 @@ def _draw_forces(axes: list, views: list[RunView]) -> None:
         _plot(az, z.raw_zoom, color="0.55", lw=1.0)
         az.step(z.sent_zoom.t, z.sent_zoom.y, where="post", color="tab:blue", lw=1.1)
         az.set_title(f"zoom {z0:.2f}-{z1:.2f} s", fontsize=9)
-    axes[0].set_title(f"{v.config.name}: commands before and after the quantizer "
+    axes[0].set_title(f"{v.name}: commands before and after the quantizer "
                       "(y-range: 1-99 % of tau)", fontsize=10)
     axes[2].set_xlabel("t [s]")
     axes[3].set_xlabel("t [s]")
@@ -565,17 +482,16 @@ def warm_up() -> None:
     the processes that draw, which then inherit the drawn figures). Layouts already kept are
     skipped. What is drawn later does not depend on it (the figures are cleared)."""
     T = 200.0
-    config = SimpleNamespace(name="warm-up", simulation=SimpleNamespace(T=T),
-                             performance=PerformanceParams(),
-                             component_name=lambda slot: "target")
     t = np.linspace(0.0, T, 4001)
     y = 10.0 * np.exp(-t / 20.0) * (1.0 + 0.5 * np.sin(t))
     tr = trace(t, y, 8, tail_length(t.size))
     zoom = Zoom(tr, tr, (90.0, 110.0), tr, tr, (0.0, 10.0))
     names = {n for _fn, needs in FIGURES.values() for n in needs} | {"psi_e"}
-    v = RunView(config, "ok", T, T, t.size, frozenset(names), dict.fromkeys(names, tr),
+    tb = np.linspace(0.0, T, figdata.BOUND_SAMPLES)
+    v = RunView("warm-up", "ok", T, T, t.size, frozenset(names), dict.fromkeys(names, tr),
                 dict.fromkeys(("x", "y", "x_d", "y_d"), y) | {"x_end": y[-1:], "y_end": y[-1:]},
-                {"tau_u": zoom, "tau_r": zoom})
+                {"tau_u": zoom, "tau_r": zoom},
+                bound=Trace(tb, 29.0 * np.exp(-0.05 * tb) + 1.0, tb.size))
     for layout, draw in _SPECS.values():
         if (layout([v]), _OPTIONS["scale"], _save_dpi()) in _KEPT:
             continue
@@ -622,16 +538,14 @@ def plot_forces(r: Result):
 
 #: file stem -> (figure function, the signals it needs); a figure whose signals a run does not
 #: record (a controller without λ̂ has no Figure 5) is skipped, not faked
-FIGURES = {
-    "fig2_trajectory": (plot_trajectory, ("x", "y", "x_d", "y_d")),
-    "fig3_position_errors": (plot_position_errors, ("R_e",)),
-    "fig4_velocity_errors": (plot_velocity_errors, ("u_e", "r_e")),
-    "fig5_lambda_hat": (lambda r: plot_estimates(r, "lambda"),
-                        ("lambda1_hat", "lambda2_hat")),
-    "fig6_D_hat": (lambda r: plot_estimates(r, "D"), ("D1_hat", "D2_hat")),
-    "fig7_beta_hat": (lambda r: plot_estimates(r, "beta"), ("beta1_hat", "beta2_hat")),
-    "fig8_forces": (plot_forces, ("tau_u", "tau_r", "Q_tau_u", "Q_tau_r")),
-}
+FIGURES = {stem: (fn, figdata.NEEDS[stem]) for stem, fn in (
+    ("fig2_trajectory", plot_trajectory),
+    ("fig3_position_errors", plot_position_errors),
+    ("fig4_velocity_errors", plot_velocity_errors),
+    ("fig5_lambda_hat", lambda r: plot_estimates(r, "lambda")),
+    ("fig6_D_hat", lambda r: plot_estimates(r, "D")),
+    ("fig7_beta_hat", lambda r: plot_estimates(r, "beta")),
+    ("fig8_forces", plot_forces))}
 
 
 def stems_for(results: Sequence[Result | RunView], overlay: bool = False) -> list[str]:
@@ -763,9 +677,8 @@ def plot_overlay(results: Sequence[Result], name: str):
         _plot(ax, v.traces[name], color=c, label=v.label)
         _mark_end(ax, v, c)
     if name == "R_e" and views:
-        T = max(v.config.simulation.T for v in views)
-        tt = np.linspace(0.0, T, 2001)
-        ax.plot(tt, b1_of_t(tt, views[0].config.performance), "k--", lw=1.2, label="b1(t)")
+        bound = views[0].bound  # over the longest horizon of the views
+        ax.plot(bound.t, bound.y, "k--", lw=1.2, label="b1(t)")
         ax.set_yscale("log")
     else:
         _robust_ylim(ax, [v.traces[name] for v in views])

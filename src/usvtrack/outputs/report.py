@@ -6,128 +6,29 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 import time
-from collections.abc import Iterator
 from concurrent.futures import Future, as_completed
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from ..config import Scenario, paper_scenario
 from ..core.params import ConfigError
-from ..sim.batch import ProcessStream, WorkerError, process_pool, stop_pool
-from ..sim.metrics import failure_mechanism, required_surge_thrust
-from ..sim.simulate import simulate
-from . import plots
-from .plots import ext
+from ..core.processes import ProcessStream, WorkerError, process_pool, stop_pool
+from . import figdata
+from .paper_runs import SCENARIOS, VARIANTS, RunRecord, simulations
 
 __all__ = ["run_paper", "RunRecord", "SCENARIOS", "VARIANTS"]
-
-SCENARIOS = ("I", "II", "III", "IV")
-VARIANTS = ("hlq", "none")
-
-
-@dataclass(frozen=True)
-class RunRecord:
-    """What the report needs of one run: its configuration, summary and measured mechanism."""
-
-    config: Scenario
-    summary: dict[str, Any]
-    mechanism: dict[str, Any] | None
-    #: min over 10 s <= t <= t_end - 2 s of the surge force that holds speed
-    min_required_thrust: float | None = None
-    #: signals at t = 100 s and at the last sample (the yaw channel's slow drift)
-    drift: dict[str, tuple[float, float]] | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.summary["status"] == "ok"
-
-    @property
-    def status(self) -> str:
-        return self.summary["status"]
-
-    @property
-    def message(self) -> str:
-        return self.summary["message"]
-
-
-def _record(cfg: Scenario, r) -> RunRecord:
-    """What the report needs of a finished run of ``cfg`` (from its full record)."""
-    window = (r.t >= 10.0) & (r.t <= r.summary["t_end"] - 2.0)  # before any final blow-up
-    req = required_surge_thrust(r)[window]
-    drift = None
-    if r.ok and all(n in r for n in ("r_e", "lambda2_hat", "psi_e")) and r.t[-1] > 100.0:
-        i = int(np.searchsorted(r.t, 100.0))
-        drift = {n: (float(r[n][i]), float(r[n][-1])) for n in ("r_e", "lambda2_hat", "psi_e")}
-    return RunRecord(cfg, r.summary, failure_mechanism(r),
-                     float(req.min()) if req.size else None, drift)
-
-
-def _simulations(out: Path, log_every: int, csv_every: int, figures: bool
-                 ) -> Iterator[tuple[str, RunRecord, Any, dict[str, float]]]:
-    """In the simulation process: the eight runs, then the diagnostic variants of the failing
-    HLQ runs, one after the other. Yields ``(kind, record, view, CPU seconds)`` as each
-    simulation ends, before its files are written (``view``: what its figures are drawn from,
-    see :func:`usvtrack.outputs.plots.view`, or None), then ``("files", None, None, seconds)``.
-    """
-    cfgs = [paper_scenario(sc, quantizer=q) for sc in SCENARIOS for q in VARIANTS]
-    rows = {q: sum(c.simulation.n_steps + 1 for c in cfgs if c.quantizer_u.kind == q)
-            for q in VARIANTS}  # of an overlay, at most: robust ranges exact
-    csv = 0.0
-    failing = []
-    for c in cfgs:
-        record, v, r, times = _simulate(c, log_every, rows[c.quantizer_u.kind] if figures else 0)
-        yield "run", record, v, times
-        csv += _write_files(r, out / c.name, csv_every)
-        if c.quantizer_u.kind == VARIANTS[0] and not record.ok:
-            failing.append(c.name.split("-")[1])
-    for d in [d for sc in failing for d in _diagnostic_variants(sc)]:
-        record, _v, r, times = _simulate(d, log_every, 0)
-        yield "diagnostic", record, None, times
-        csv += _write_files(r, out / "diagnostics" / d.name, csv_every)
-    yield "files", None, None, {"CSV": csv}
-
-
-def _simulate(cfg: Scenario, log_every: int, view_rows: int):
-    """Simulate one run: its record, its view (``view_rows`` > 0), its Result, CPU seconds."""
-    t0 = time.process_time()
-    r = simulate(cfg, log_every=log_every)
-    record = _record(cfg, r)
-    t1 = time.process_time()
-    v = plots.view(r, overlay_rows=view_rows) if view_rows else None
-    return record, v, r, {"simulation": t1 - t0, "figures": time.process_time() - t1}
-
-
-def _write_files(r, out: Path, csv_every: int) -> float:
-    """Write the files of a run into ``out`` (where its figures may already be); CPU seconds."""
-    t0 = time.process_time()
-    out.mkdir(parents=True, exist_ok=True)
-    r.write(out, every=csv_every, format="csv")
-    return time.process_time() - t0
 
 
 def _draw(views: list, out: Path, stem: str, prefix: str) -> dict[str, float]:
     """In a drawing process: draw one figure on the process's kept figures (see
     :func:`usvtrack.outputs.plots.save_views`)."""
+    from . import plots
+
     t0 = time.process_time()
     plots.save_views(views, out, [stem], prefix=prefix, keep=True)
     return {"figures": time.process_time() - t0}
-
-
-def _diagnostic_variants(sc: str) -> list[Scenario]:
-    base = paper_scenario(sc)
-    out = []
-    for label, cfg in (
-        ("lambda1-held", base.replace(controller=base.controller.replace(c5=0.0))),
-        ("no-disturbance", base.replace(disturbance=base.disturbance.replace(k_d=0.0))),
-    ):
-        out.append(cfg.replace(name=f"{base.name}-{label}",
-                               description=f"diagnostic variant of {base.name}: {label}"))
-    return out
 
 
 def _one_line(exc: Exception, what: str) -> ConfigError:
@@ -145,17 +46,23 @@ def _one_line(exc: Exception, what: str) -> ConfigError:
 class _Paper:
     """One ``usvtrack paper``. A child process simulates the runs one after the other (the
     compiled kernels and the CSV writer load once there) and writes their files, streaming
-    each run's record and view here as its simulation ends (:func:`_simulations`). Meanwhile
-    this process draws each layout once (:func:`usvtrack.outputs.plots.warm_up`) and then
-    starts the drawing processes, which inherit those figures; each figure of a run becomes a
-    task for whichever is free, the overlays of a variant once its four runs have ended.
-    This process builds no Scenario (that would load numba's compiler here too)."""
+    each run's record and view here as its simulation ends
+    (:func:`usvtrack.outputs.paper_runs.simulations`). It starts first, before this process
+    imports matplotlib, and imports the numerics itself meanwhile: each process loads only
+    what it needs, on its own core. This process then draws each layout once
+    (:func:`usvtrack.outputs.plots.warm_up`) and starts the drawing processes, which inherit
+    those figures; each figure of a run becomes a task for whichever is free, the overlays of
+    a variant once its four runs have ended. Neither this process nor the drawing processes
+    import numba: records and views hold numbers, strings and arrays only."""
 
     def __init__(self, out: Path, log_every: int, csv_every: int, figures: bool,
-                 workers: int) -> None:
+                 workers: int, format: str | None, style: str | None) -> None:
         self.out, self.figures, self.workers = out, figures, workers
-        self.sims = ProcessStream(_simulations, out, log_every, csv_every, figures)
+        self.format, self.style = format, style
+        dpi, scale = _figure_settings(style)
+        self.sims = ProcessStream(simulations, out, log_every, csv_every, figures, dpi, scale)
         self.draws = None
+        self.plots: Any = None
         self.views: dict[str, dict[str, Any]] = {q: {} for q in VARIANTS}
         self.tasks: dict[Future, str] = {}  # figures: what each task draws
         #: CPU seconds by step, summed over the processes
@@ -170,6 +77,11 @@ class _Paper:
         self.sims.start()
         if self.figures:
             t0 = time.process_time()
+            from . import plots  # matplotlib: while the simulation process starts
+
+            self.plots = plots
+            if self.format is not None or self.style is not None:
+                plots.figure_options(self.format or "png", self.style or "default")
             plots.warm_up()
             self.times["figures"] += time.process_time() - t0
             self.draws = process_pool(self.workers, plots.warm_up)
@@ -178,15 +90,15 @@ class _Paper:
             for kind, record, v, times in self.sims:
                 self._add(times)
                 if kind == "run":
-                    runs[record.config.name] = record
+                    runs[record.name] = record
                     s = record.summary
-                    echo(f"{record.config.name:<16} {s['status']:<12} t_end={s['t_end']:8.3f} "
+                    echo(f"{record.name:<16} {s['status']:<12} t_end={s['t_end']:8.3f} "
                          f"s  max R_n={s['max_R_n']:.4f}")
                     if v is not None:
-                        self._figures(v)
+                        self._figures(v, record.quantizer)
                 elif kind == "diagnostic":
-                    diagnostics[record.config.name] = record
-                    echo(f"{record.config.name:<28} {record.status:<12} "
+                    diagnostics[record.name] = record
+                    echo(f"{record.name:<28} {record.status:<12} "
                          f"t_end={record.summary['t_end']:8.3f} s  (diagnostic)")
         except (WorkerError, BrokenProcessPool) as exc:  # the latter from submit
             raise _one_line(exc, "simulations") from None
@@ -197,20 +109,19 @@ class _Paper:
                 raise _one_line(exc, self.tasks[f]) from None
         return runs, diagnostics
 
-    def _figures(self, v: Any) -> None:
-        name = v.config.name
-        for stem in plots.stems_for([v]):
+    def _figures(self, v: Any, q: str) -> None:
+        name = v.name
+        for stem in self.plots.stems_for([v]):
             self._draw([v], self.out / name, stem, "", f"{name}/{stem}")
-        q = v.config.quantizer_u.kind
         self.views[q][name] = v
         if len(self.views[q]) == len(SCENARIOS):
             views = list(self.views[q].values())  # in the order of SCENARIOS
             prefix = "" if q == VARIANTS[0] else f"{q}_"
-            for stem in plots.stems_for(views, overlay=True):
+            for stem in self.plots.stems_for(views, overlay=True):
                 self._draw(views, self.out / "figures", stem, prefix, f"figures/{prefix}{stem}")
 
     def _draw(self, views: list, out: Path, stem: str, prefix: str, what: str) -> None:
-        views = [plots.for_figure(v, stem) for v in views]
+        views = [self.plots.for_figure(v, stem) for v in views]
         self.tasks[self.draws.submit(_draw, views, out, stem, prefix)] = what
 
     def stop(self) -> None:
@@ -222,17 +133,29 @@ class _Paper:
     def close(self) -> None:
         if self.draws is not None:
             self.draws.shutdown()
-        plots.release_kept()  # the warmed figures were for the drawing processes
+        if self.plots is not None:
+            self.plots.release_kept()  # the warmed figures were for the drawing processes
+
+
+def _figure_settings(style: str | None) -> tuple[float, float]:
+    """Resolution and scale of the figures to be written: those of
+    :mod:`usvtrack.outputs.plots` if it is loaded and no style is given (a caller may have set
+    them), else the defaults of ``style``, known without loading matplotlib."""
+    plots = sys.modules.get("usvtrack.outputs.plots")
+    if plots is not None and style is None:
+        return plots._save_dpi(), plots._OPTIONS["scale"]
+    return (figdata.SAVE_DPI if plots is None else plots._save_dpi(),
+            figdata.SCALES[style or "default"])
 
 
 def run_paper(out: str | Path, *, log_every: int = 1, csv_every: int = 10,
-              figures: bool = True, workers: int | None = None,
-              echo=print) -> dict[str, RunRecord]:
+              figures: bool = True, workers: int | None = None, format: str | None = None,
+              style: str | None = None, echo=print) -> dict[str, RunRecord]:
     """Run the four scenarios with the HLQ and without quantization, write every run's outputs
     under ``out`` and the report ``out/report.md``.
 
     One process simulates; ``workers`` processes draw the figures in parallel from the views of
-    the runs (:func:`usvtrack.outputs.plots.view`), each figure once (see :class:`_Paper`).
+    the runs (:func:`usvtrack.outputs.figdata.view`), each figure once (see :class:`_Paper`).
     The last line echoed is the split of the time: CPU seconds of simulation (with the metrics
     the report needs), CSV (the record files) and figures (views and drawing), summed over the
     processes; the report; the wall time.
@@ -250,12 +173,17 @@ def run_paper(out: str | Path, *, log_every: int = 1, csv_every: int = 10,
     workers : int, optional
         Drawing processes (default: the number of CPUs, at most 8). Results do not depend on
         it.
+    format, style : str, optional
+        The figures' format and style (:func:`usvtrack.outputs.plots.figure_options`), set
+        for this and later figures; default: as they are.
     """
+    if style is not None and style not in figdata.SCALES:
+        raise ConfigError("--style", style, f"must be one of {', '.join(figdata.SCALES)}")
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     workers = workers or min(8, os.cpu_count() or 1)
-    paper = _Paper(out, log_every, csv_every, figures, workers)
+    paper = _Paper(out, log_every, csv_every, figures, workers, format, style)
     try:
         runs, diagnostics = paper.run(echo)
     except BaseException:
@@ -267,7 +195,8 @@ def run_paper(out: str | Path, *, log_every: int = 1, csv_every: int = 10,
     (out / "summaries.json").write_text(json.dumps(
         {n: {"summary": r.summary, "mechanism": r.mechanism}
          for n, r in {**runs, **diagnostics}.items()}, indent=2) + "\n", encoding="utf-8")
-    (out / "report.md").write_text(render_report(runs, figures, csv_every, diagnostics),
+    e = paper.plots.ext() if paper.plots is not None else (format or "png")
+    (out / "report.md").write_text(render_report(runs, figures, csv_every, diagnostics, e),
                                    encoding="utf-8")
     t2 = time.perf_counter()
     echo(f"report: {out / 'report.md'}")
@@ -368,12 +297,12 @@ def _drift(results: dict[str, RunRecord]) -> list[str]:
 
 
 def render_report(results: dict[str, RunRecord], figures: bool,
-                  csv_every: int, diagnostics: dict[str, RunRecord] | None = None) -> str:
+                  csv_every: int, diagnostics: dict[str, RunRecord] | None = None,
+                  ext: str = "png") -> str:
     """The Markdown report (tables, verdicts, the failure mechanism with measured numbers)."""
     from .. import __version__
 
-    any_r = next(iter(results.values()))
-    sim = any_r.config.simulation
+    sim = next(iter(results.values()))  # T, Ts and log_every: those of every run
     L = [
         "# Reproduction of Jiang, Mao, Su, Zheng (Symmetry 2021, 13, 2208)",
         "",
@@ -399,7 +328,7 @@ def render_report(results: dict[str, RunRecord], figures: bool,
         rq, rn = results[f"paper-{sc}"], results[f"paper-{sc}-none"]
         kept = rq.ok
         verdicts.append((sc, kept, rn.ok))
-        L += [f"## Scenario {sc}", "", f"{rq.config.description.split(';')[0]}.", "",
+        L += [f"## Scenario {sc}", "", f"{rq.description.split(';')[0]}.", "",
               "| quantizer | status | t_end [s] | max R_n | RMS R_e last 50 s [m] | tx/s tau_u "
               "| tx/s tau_r | unquantized link [1/s] | reduction u / r |",
               "|---|---|---|---|---|---|---|---|---|", _row(rq), _row(rn), ""]
@@ -414,8 +343,8 @@ def render_report(results: dict[str, RunRecord], figures: bool,
                          "quantizer is not the cause.")
         L.append("")
         if figures:
-            d = rq.config.name
-            e = ext()
+            d = rq.name
+            e = ext
             L += [f"![trajectory {d}]({d}/fig2_trajectory.{e})",
                   f"![position errors {d}]({d}/fig3_position_errors.{e})",
                   f"![forces {d}]({d}/fig8_forces.{e})", "",
