@@ -102,9 +102,12 @@ def bf_cos_sin(x):
     w = 1.0 - hz
     cp = w + (((1.0 - w) - hz) + z * z * (_C[0] + z * (_C[1] + z * (_C[2] + z * (
         _C[3] + z * (_C[4] + z * _C[5]))))))
-    q = np.int64(kf) & 3
-    s = sp if q == 0 else (cp if q == 1 else (-sp if q == 2 else -cp))
-    c = cp if q == 0 else (-sp if q == 1 else (-cp if q == 2 else sp))
+    q = np.int64(kf)
+    odd = float(q & 1)  # quadrants 1 and 3: sine and cosine swap
+    sign_s = 1.0 - float(q & 2)  # quadrants 2 and 3: sine negative
+    sign_c = 1.0 - float((q + 1) & 2)  # quadrants 1 and 2: cosine negative
+    s = sign_s * (odd * cp + (1.0 - odd) * sp)  # exact: one term is ±0
+    c = sign_c * (odd * sp + (1.0 - odd) * cp)
     return c, s
 
 

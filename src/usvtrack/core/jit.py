@@ -100,9 +100,15 @@ CACHE_DIR = _usable(cache_dir())
 numba.config.CACHE_DIR = str(CACHE_DIR)
 
 
-def kernel(fn):
-    """Compile ``fn`` as a cached nopython kernel."""
-    return njit(cache=True, error_model="numpy")(fn)
+def kernel(fn=None, *, inline: bool = False):
+    """Compile ``fn`` as a cached nopython kernel (``@kernel``). ``@kernel(inline=True)``
+    also inlines it into every caller at numba's level, whatever its size: the branch-free
+    functions of :mod:`usvtrack.core.vmath`, so that a loop over them has no call left and
+    LLVM can vectorise it."""
+    def wrap(f):
+        return njit(cache=True, error_model="numpy", inline="always" if inline else "never")(f)
+
+    return wrap if fn is None else wrap(fn)
 
 
 def all_finite(values):  # pragma: no cover - replaced by the overload in compiled code
