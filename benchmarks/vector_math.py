@@ -1,15 +1,18 @@
 """Can numba vectorise math across vehicles here? A measured first step for issue 13's SIMD path.
 
-    python benchmarks/vector_math.py
+    python benchmarks/vector_math.py [--remarks]
 
-Two questions, each answered against libm in the same run:
+``--remarks`` prints LLVM's reasons for not vectorising the loop over vehicles of a whole control
+sample (its ``loop-vectorize`` remarks, counted): what the kernels of a sample would have to lose
+for a block of vehicles to run in SIMD lanes.
 
-1. **Branch-free math in a loop over an array.** ``exp`` and ``sin``/``cos`` written as range
-   reduction plus a polynomial (Cody & Waite reduction; the sine and cosine polynomials are
-   fdlibm's ``__kernel_sin``/``__kernel_cos`` coefficients; ``exp`` a degree-13 Taylor polynomial
-   on ``|r| <= ln2/2``; the quadrant and ``2^k`` chosen by selects and a bit cast, no branch, no
-   call). The table gives ns per element for libm and for these, and the largest error of these
-   against libm in units in the last place (ulp) over the sampled range.
+Three questions, each answered against libm in the same run:
+
+1. **Branch-free math in a loop over an array.** ``exp`` and ``cos_sin`` of
+   :mod:`usvtrack.core.vmath` (range reduction and a polynomial; the quadrant and ``2^k`` by
+   arithmetic and bit casts: no branch, no call). The table gives ns per element for libm and
+   for these, and the largest error of these against libm in units in the last place (ulp)
+   over the sampled range.
 2. **A block of vehicles.** The vessel's own RK4 step (``paper_rhs`` and ``target_rhs`` of the
    package, the same stage structure as :func:`usvtrack.sim.loop.rk4_step` without the
    disturbance and the stage rotation) over ``n`` vehicles in structure-of-arrays form, with
@@ -19,18 +22,16 @@ Two questions, each answered against libm in the same run:
    of the package's own kernels, vehicle after vehicle against all vehicles advanced together
    at each sample (each vehicle's state carried in a row between samples).
 
-Measured here (2026-12-14, 2 cores, AVX-512; docs/speed.md): the branch-free ``exp`` is 1.9
-against libm's 8.6 ns an element, ``cos`` and ``sin`` 11.5 against 20.8, both within 1 ulp of
-libm on the sampled ranges. The vehicle block did not vectorise with them (no packed
-instruction in the compiled block): LLVM declined the loop over vehicles. But the
-block alone, with libm, costs 66–71 ns a vehicle-step at n = 1024 against 128 ns for one
-vehicle: independent vehicles in one loop fill the latency chain of one. That does not carry
-over to a whole control sample (third table): the paper's law, the disturbance and the RK4
-step cost about 280 ns a vehicle-sample one vehicle after the other and the same in a block,
-with the same bits. A sample is too long for the core to overlap one vehicle with the next.
+Measured here (2026-12-14, 2 cores, AVX-512; docs/speed.md): the branch-free ``exp`` is 1.7
+against libm's 8.6 ns an element, ``cos`` and ``sin`` 2.9 against 20.9, both within 1 ulp of
+libm. The vessel's RK4 step over a block of vehicles vectorises with them: 32 ns a vehicle-step
+against 127 ns for one vehicle with libm (72 ns in a block with libm, which the core overlaps
+but cannot vectorise). A whole control sample does not vectorise yet (third table; the
+reasons: ``--remarks``), and in a block without SIMD it costs what it costs one vehicle after
+the other.
 
-Nothing here is used by the package yet; it is the measurement the next step is planned from
-(see docs/speed.md, "What stands between these numbers and the ceiling").
+The package's kernels do not call :mod:`usvtrack.core.vmath` yet; this is the measurement the
+next step is planned from (docs/speed.md, "What stands between these numbers and the ceiling").
 """
 
 from __future__ import annotations
@@ -40,75 +41,19 @@ import re
 import time
 
 import numpy as np
-from llvmlite import ir
 from numba import njit, types
-from numba.extending import intrinsic, overload
+from numba.extending import overload
 
 import usvtrack
+from usvtrack.core import vmath
 from usvtrack.core.jit import unflatten
 from usvtrack.models.reference import target_rhs
 from usvtrack.models.vessel import paper_rhs
 from usvtrack.sim import loop as L
 from usvtrack.sim.simulate import kernel_args
 
-
-@intrinsic
-def _f64_from_bits(typingctx, x):
-    """The float64 whose bits are the int64 ``x`` (a bit cast: no conversion)."""
-    sig = types.float64(types.int64)
-
-    def codegen(context, builder, sig, args):
-        return builder.bitcast(args[0], ir.DoubleType())
-
-    return sig, codegen
-
-
-_SHIFT = 6755399441055744.0  # 1.5·2^52: (x + SHIFT) − SHIFT rounds x to an integer
-_LOG2E = 1.4426950408889634
-_LN2_HI, _LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10  # fdlibm's split
-_INV_PIO2 = 6.36619772367581382433e-01
-_PIO2 = (1.57079632673412561417e+00, 6.07710050630396597660e-11,  # fdlibm pio2_1, pio2_2,
-         2.02226624871116645580e-21)  # pio2_3: the first two have 33 bits, k·part is exact
-_S = (-1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04,
-      2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10)
-_C = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05,
-      -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
-_INV_FACT = tuple(1.0 / math.factorial(n) for n in range(14))
-
-
-@njit(inline="always", error_model="numpy")
-def bf_exp(x):
-    """Branch-free ``exp``: ``2^k · P(r)``, ``x = k ln2 + r``."""
-    xc = min(max(x, -708.0), 709.0)
-    kf = (xc * _LOG2E + _SHIFT) - _SHIFT
-    r = (xc - kf * _LN2_HI) - kf * _LN2_LO
-    p = _INV_FACT[13]
-    for n in range(12, -1, -1):  # a fixed trip count: unrolled
-        p = p * r + _INV_FACT[n]
-    y = p * _f64_from_bits((np.int64(kf) + 1023) << 52)
-    y = math.inf if x > 709.782712893384 else y
-    y = 0.0 if x < -745.2 else y
-    return x if x != x else y
-
-
-@njit(inline="always", error_model="numpy")
-def bf_cos_sin(x):
-    """Branch-free ``(cos x, sin x)``: quadrant by selects (accurate for |x| < 2^20·π/2)."""
-    kf = (x * _INV_PIO2 + _SHIFT) - _SHIFT
-    y = ((x - kf * _PIO2[0]) - kf * _PIO2[1]) - kf * _PIO2[2]
-    z = y * y
-    sp = y + y * z * (_S[0] + z * (_S[1] + z * (_S[2] + z * (_S[3] + z * (_S[4] + z * _S[5])))))
-    hz = 0.5 * z
-    w = 1.0 - hz
-    cp = w + (((1.0 - w) - hz) + z * z * (_C[0] + z * (_C[1] + z * (_C[2] + z * (
-        _C[3] + z * (_C[4] + z * _C[5]))))))
-    q = np.int64(kf)
-    odd = float(q & 1)  # quadrants 1 and 3: sine and cosine swap
-    sign_s = 1.0 - float(q & 2)  # quadrants 2 and 3: sine negative
-    sign_c = 1.0 - float((q + 1) & 2)  # quadrants 1 and 2: cosine negative
-    s = sign_s * (odd * cp + (1.0 - odd) * sp)  # exact: one term is ±0
-    c = sign_c * (odd * sp + (1.0 - odd) * cp)
-    return c, s
+bf_exp = vmath.exp
+bf_cos_sin = vmath.cos_sin
 
 
 @njit(inline="always")
@@ -320,7 +265,33 @@ def sample_table(sizes=(1, 64, 1024)) -> list[tuple[int, float, float, bool]]:
     return rows
 
 
+def remarks() -> None:
+    """Compile the whole-sample block afresh with LLVM's loop-vectorize remarks on; print them,
+    counted (stderr is where LLVM writes them, so they are read back from a child)."""
+    import subprocess
+    import sys
+    from collections import Counter
+
+    code = ("import llvmlite.binding as llvm\n"
+            "llvm.set_option('', '--pass-remarks-missed=loop-vectorize')\n"
+            "llvm.set_option('', '--pass-remarks-analysis=loop-vectorize')\n"
+            "import sys; sys.path.insert(0, 'benchmarks')\n"
+            "import vector_math as vm\nvm.sample_table(sizes=(8,))\n")
+    err = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stderr
+    found = Counter(line.split("remark: <unknown>:0:0: ")[-1].strip()
+                    for line in err.splitlines() if "remark:" in line)
+    print("| loop-vectorize remark (whole-sample blocks) | times |")
+    print("|---|---|")
+    for text, n in found.most_common():
+        print(f"| {text} | {n} |")
+
+
 def main() -> None:
+    import sys
+
+    if "--remarks" in sys.argv:
+        remarks()
+        return
     print("| function | libm [ns/element] | branch-free [ns/element] | max error [ulp] |")
     print("|---|---|---|---|")
     for name, t1, t2, ulp in math_table():

@@ -81,9 +81,17 @@ def exp(x):
     xc = min(max(x, -746.0), 710.0)
     kf = (xc * _LOG2E + _SHIFT) - _SHIFT
     r = (xc - kf * _LN2_HI) - kf * _LN2_LO
-    p = _INV_FACT[13]
-    for n in range(12, -1, -1):  # Horner; a constant trip count, unrolled
-        p = p * r + _INV_FACT[n]
+    f = _INV_FACT
+    r2 = r * r
+    r4 = r2 * r2
+    r8 = r4 * r4
+    # e^r = 1 + (r + r² Q(r)), Q by Estrin's scheme: a shorter chain of dependent operations
+    # than Horner's (a closed loop's sample costs its latency, docs/speed.md); 1 + r first
+    # would round away what the small terms add
+    q0 = (f[2] + f[3] * r) + r2 * (f[4] + f[5] * r)
+    q1 = (f[6] + f[7] * r) + r2 * (f[8] + f[9] * r)
+    q2 = (f[10] + f[11] * r) + r2 * (f[12] + f[13] * r)
+    p = 1.0 + (r + r2 * ((q0 + r4 * q1) + r8 * q2))
     k = np.int64(kf)
     k1 = k >> 1
     y = (p * _pow2(k1)) * _pow2(k - k1)
