@@ -70,41 +70,79 @@ def hlq_up(k, delta, tau_min):
 
 
 @kernel
-def _rising_target(a, delta, tau_min):
-    """``max{j ≥ 0 : up_j < a}``: the level a rising input ends on."""
+def _tau_c(i, c, delta, tau_min):
+    """``τ_i`` and the cache after: ``c = (i1, τ_i1, i2, τ_i2)`` holds the last two levels
+    computed (index −1: none). An update of the HLQ needs a few levels, some of them twice;
+    each is computed once (the same values: the cache only avoids recomputing them)."""
+    if i == c[0]:
+        return c[1], c
+    if i == c[2]:
+        return c[3], (c[2], c[3], c[0], c[1])
+    t = _tau_i(i, delta, tau_min)
+    return t, (i, t, c[0], c[1])
+
+
+@kernel
+def _up_c(k, c, delta, tau_min):
+    """:func:`hlq_up` through the cache ``c`` of :func:`_tau_c`."""
+    t, c = _tau_c((k + 1) // 2, c, delta, tau_min)
+    return (t if k % 2 == 1 else t / (1.0 - delta)), c
+
+
+@kernel
+def _rising_target(a, delta, tau_min, c):
+    """``max{j ≥ 0 : up_j < a}``: the level a rising input ends on; and the cache after."""
     if not a > tau_min:
-        return 0
+        return 0, c
     g = math.log((1.0 + delta) / (1.0 - delta))
     i0 = int(math.floor(math.log(a / tau_min) / g)) + 1  # estimate: τ_i0 ≤ a < τ_(i0+1)
     j = 2 * i0 - 1
     if j < 1:
         j = 1
-    while hlq_up(j + 1, delta, tau_min) < a:  # exact correction of the estimate
+    while True:  # exact correction of the estimate, upwards
+        up, c = _up_c(j + 1, c, delta, tau_min)
+        if not up < a:
+            break
         j += 1
-    while j >= 1 and not hlq_up(j, delta, tau_min) < a:
+    while j >= 1:  # and downwards
+        up, c = _up_c(j, c, delta, tau_min)
+        if up < a:
+            break
         j -= 1
-    return j
+    return j, c
 
 
 @kernel
 def hlq_step(tau, k, s, delta, tau_min):
-    """One HLQ update. Returns ``(Q, k, s)`` from input ``tau`` and memory ``(k, s)``."""
+    """One HLQ update. Returns ``(Q, k, s, lo, hi, lo_closed)`` from input ``tau`` and memory
+    ``(k, s)``: the output, the new memory and the band of ``|τ|`` over which level ``k`` holds,
+    ``down_k < |τ| ≤ up_(k+1)`` (``[τ_min/(1+δ), up_2]`` for k = 1, ``|τ| ≤ τ_min`` for
+    k = 0)."""
     a = abs(tau)
     sg = 1 if tau > 0.0 else (-1 if tau < 0.0 else 0)
     if k > 0 and sg != 0 and sg != s:
         k = 0  # a change of sign passes through zero
     if k == 0 and sg != 0:
         s = sg
-    j = _rising_target(a, delta, tau_min)
+    c = (-1, 0.0, -1, 0.0)
+    j, c = _rising_target(a, delta, tau_min, c)
     if j > k:
         k = j  # rose past up_(k+1) … up_j
-    elif k >= 2 and a <= hlq_up(k - 1, delta, tau_min):
-        k = j + 1  # fell to down_k = up_(k-1) or lower: lowest level whose band holds a
+    elif k >= 2:
+        down, c = _up_c(k - 1, c, delta, tau_min)
+        if a <= down:
+            k = j + 1  # fell to down_k = up_(k-1) or lower: lowest level whose band holds a
     if k == 1 and a < tau_min / (1.0 + delta):
         k = 0  # fell below down_1
     if k == 0:
-        return 0.0, 0, s
-    return s * hlq_level(k, delta, tau_min), k, s
+        return 0.0, 0, s, -1.0, tau_min, 0.0
+    t, c = _tau_c((k + 1) // 2, c, delta, tau_min)  # hlq_level(k)
+    q = s * (t if k % 2 == 1 else t * (1.0 + delta))
+    hi, c = _up_c(k + 1, c, delta, tau_min)
+    if k == 1:
+        return q, k, s, tau_min / (1.0 + delta), hi, 1.0
+    lo, c = _up_c(k - 1, c, delta, tau_min)
+    return q, k, s, lo, hi, 0.0
 
 
 @kernel
@@ -133,16 +171,6 @@ def log_quantize(tau, delta, tau_min):
 # which the output holds ([lo, hi] if lo_closed). The band is a cache of thresholds that follow
 # from k: inside it no threshold needs computing; outputs are the same as without it.
 QS_K, QS_S, QS_Q, QS_LO, QS_HI, QS_LO_CLOSED = range(6)
-
-
-@kernel
-def _hlq_band(k, delta, tau_min):
-    """``(lo, hi, lo_closed)`` over which HLQ level ``k`` holds: down_k < |τ| ≤ up_(k+1)."""
-    if k == 0:
-        return -1.0, tau_min, 0.0
-    if k == 1:
-        return tau_min / (1.0 + delta), hlq_up(2, delta, tau_min), 1.0
-    return hlq_up(k - 1, delta, tau_min), hlq_up(k + 1, delta, tau_min), 0.0
 
 
 @kernel
@@ -177,8 +205,7 @@ def quantizer_step(tau, qs, p):
     delta = p[Q_DELTA]
     tau_min = p[Q_TAU_MIN]
     if kind == KIND_HLQ:
-        q, k, s = hlq_step(tau, k, s, delta, tau_min)
-        lo, hi, closed = _hlq_band(k, delta, tau_min)
+        q, k, s, lo, hi, closed = hlq_step(tau, k, s, delta, tau_min)
     else:
         q, k = log_quantize(tau, delta, tau_min)
         s = sg if sg != 0 else s
