@@ -247,3 +247,42 @@ def test_failed_commands_leave_no_directories(tmp_path):
         r = _cli("sweep", p, "--dask", d, "--out", tmp_path / "o")
         assert r.returncode == 2 and not (tmp_path / "o").exists()
 
+
+
+_ALL_UNIFORM = """
+[study]
+name = "draws"
+base = "paper-I"
+seed = 7
+replicates = 300
+[[vary]]
+polar = { distance = [1, 12], bearing = [-3.14159, 3.14159], heading = [-0.6, 0.6] }
+[[vary]]
+field = "initial.u"
+uniform = [-1, 2]
+[[vary]]
+field = "quantizer.u.delta"
+loguniform = [0.005, 0.3]
+[[vary]]
+field = "controller.k1"
+values = [1.0, 2.0]
+"""
+
+
+@pytest.mark.parametrize("area", [False, True])
+def test_uniform_draws_taken_at_once_are_numpys_uniform_one_by_one(area):
+    """Cases whose random entries draw only uniform numbers take them in one call; each value
+    is the one ``Generator.uniform`` gives, drawn entry by entry from the case's own seed."""
+    import numpy as np
+
+    text = _ALL_UNIFORM.replace("heading = [-0.6, 0.6] }",
+                                f"heading = [-0.6, 0.6], area = {str(area).lower()} }}")
+    study = loads_study(text)
+    assert study._uniform_draws == 5
+    for k in range(study.n_cases):
+        rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(k,)))
+        want = [v.grid()[k // study.replicates] if v.is_grid else v.draw(rng)
+                for v in study.vary]
+        assert study.draws(k) == want, k
+    assert loads_study(text.replace("uniform = [-1, 2]", "normal = [0, 1]"))._uniform_draws \
+        is None

@@ -40,11 +40,13 @@ over the annulus (distance ∝ √U) instead of uniform in distance.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
 import math
 import tomllib
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -58,6 +60,8 @@ __all__ = ["Study", "load_study", "set_field", "GRID_KINDS", "RANDOM_KINDS"]
 
 GRID_KINDS = ("values", "linspace", "logspace", "options")
 RANDOM_KINDS = ("uniform", "normal", "loguniform", "choice")
+#: the random kinds that draw only uniform numbers (one each; ``polar`` three)
+UNIFORM_KINDS = ("uniform", "loguniform", "polar")
 _FIXED = ("simulation.Ts", "simulation.T")
 
 
@@ -73,6 +77,12 @@ def set_field(s: Scenario, path: str, value: Any, where: str | None = None) -> S
         if exc.path == where:
             raise
         raise ConfigError(where, value, f"({exc.path}) {exc.allowed}") from None
+
+
+def _uniform(low: float, high: float, u: float) -> float:
+    """``rng.uniform(low, high)`` from the uniform number ``u`` it would draw: numpy's
+    ``low + (high − low)·u``."""
+    return low + (high - low) * u
 
 
 @dataclass(frozen=True)
@@ -102,6 +112,23 @@ class Vary:
         pts = np.linspace(lo, hi, int(n)) if self.kind == "linspace" else np.logspace(lo, hi,
                                                                                       int(n))
         return [float(x) for x in pts]
+
+    def draw_from(self, u: Iterator[float]) -> Any:
+        """:meth:`draw` from the next uniform numbers in [0, 1) of ``u``: the values
+        ``rng.uniform`` gives for the same numbers (``low + (high − low) u``, numpy's own
+        formula), for the kinds of :data:`UNIFORM_KINDS`."""
+        a = self.arg
+        if self.kind == "uniform":
+            return _uniform(float(a[0]), float(a[1]), next(u))
+        if self.kind == "loguniform":
+            return float(math.exp(_uniform(math.log(a[0]), math.log(a[1]), next(u))))
+        lo, hi = (float(x) for x in a["distance"])  # polar
+        if a["area"]:
+            d = float(math.sqrt(_uniform(lo * lo, hi * hi, next(u))))
+        else:
+            d = _uniform(lo, hi, next(u))
+        b = _uniform(float(a["bearing"][0]), float(a["bearing"][1]), next(u))
+        return d, b, _uniform(float(a["heading"][0]), float(a["heading"][1]), next(u))
 
     def draw(self, rng: np.random.Generator) -> Any:
         a = self.arg
@@ -293,10 +320,25 @@ class Study:
         g, _rep = divmod(k, self.replicates)
         shape = self.grid_shape
         gi = np.unravel_index(g, shape) if shape else ()
-        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(k,)))
+        rng = np.random.Generator(np.random.PCG64(  # = default_rng, without its checks
+            np.random.SeedSequence(self.seed, spawn_key=(k,))))
         grid_pos = dict(zip((v.index for v in self.grid_axes), gi, strict=True))
-        return [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw(rng)
+        n = self._uniform_draws
+        if n is None:  # a normal or choice entry: each entry draws in turn
+            return [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw(rng)
+                    for v in self.vary]
+        u = iter(rng.random(n).tolist())  # the same numbers as rng.uniform, one by one
+        return [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw_from(u)
                 for v in self.vary]
+
+    @functools.cached_property
+    def _uniform_draws(self) -> int | None:
+        """How many uniform numbers a case draws, if all its random entries draw only those
+        (``uniform``, ``loguniform``, ``polar``), else None."""
+        kinds = [v.kind for v in self.vary if not v.is_grid]
+        if any(k not in UNIFORM_KINDS for k in kinds):
+            return None
+        return sum(3 if k == "polar" else 1 for k in kinds)
 
     def _changes(self, v: Vary, val: Any) -> tuple[list[tuple[str, Any]], dict[str, Any]]:
         """The dotted-path changes and stored values of one entry's drawn value."""

@@ -148,6 +148,17 @@ def db_path(db: sqlite3.Connection) -> str:
 
 
 def _sql(v: Any) -> Any:
+    """A row's value as SQLite takes it: a non-finite float as NULL, numpy scalars as Python
+    numbers, dicts and lists as JSON."""
+    t = type(v)
+    if t is float:  # most values: tested first, by their exact type
+        return v if math.isfinite(v) else None
+    if t is int or t is str or v is None:
+        return v
+    return _sql_other(v)
+
+
+def _sql_other(v: Any) -> Any:
     if isinstance(v, (dict, list)):
         return json.dumps(v)
     if isinstance(v, (np.floating, np.integer)):
