@@ -122,30 +122,17 @@ def test_a_lane_gives_the_bits_of_a_call_alone():
 
 
 def _packed(fn, *args) -> int:
-    """Packed double instructions (AVX: ymm/zmm) in the compiled loop ``fn``."""
+    """Packed double instructions (AVX: ymm/zmm) in the loop ``fn`` compiled for ``args``."""
     fn(*args)
-    asm = fn.inspect_asm(fn.signatures[-1])
+    asm = fn.inspect_asm(fn.signatures[fn.signatures.index(tuple(
+        __import__("numba").typeof(a) for a in args))])
     return len(re.findall(r"\bv\w+pd\b[^\n]*[yz]mm", asm))
 
 
 @njit(error_model="numpy")  # as every kernel: no division check, no branch
-def _loop_exp(x):
-    out = np.empty_like(x)
-    for i in range(x.size):
-        out[i] = vmath.exp(x[i])
-    return out
-
-
-@njit(error_model="numpy")  # as every kernel: no division check, no branch
-def _loop_log(x):
-    out = np.empty_like(x)
-    for i in range(x.size):
-        out[i] = vmath.log(x[i])
-    return out
-
-
-@njit(error_model="numpy")  # as every kernel: no division check, no branch
 def _loop_atan2(y, x):
+    """A loop of atan2 named as a global: passed as an argument (``_map2``) it is called, not
+    inlined (at numba's level only direct references are), and LLVM does not inline it."""
     out = np.empty_like(x)
     for i in range(x.size):
         out[i] = vmath.atan2(y[i], x[i])
@@ -157,6 +144,6 @@ def _loop_atan2(y, x):
                     reason="no AVX on this CPU: nothing to vectorise to")
 def test_llvm_vectorises_loops_of_them():
     x = np.linspace(0.1, 10.0, 64)
-    for fn, args in ((_loop_exp, (x,)), (_loop_log, (x,)), (_map_cs, (x,)),
+    for fn, args in ((_map1, (vmath.exp, x)), (_map1, (vmath.log, x)), (_map_cs, (x,)),
                      (_loop_atan2, (x, x[::-1].copy()))):
-        assert _packed(fn, *args) > 20, fn.__name__
+        assert _packed(fn, *args) > 20, (fn, args[0])
