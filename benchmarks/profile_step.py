@@ -20,6 +20,7 @@ import time
 from numba import njit
 
 import usvtrack
+from usvtrack.core import vmath
 from usvtrack.sim.simulate import kernel_args, run_kernel
 
 VARIANTS = {
@@ -32,7 +33,11 @@ VARIANTS = {
 }
 FUNCTIONS = ("math.exp(a)", "math.log(a)", "math.cos(a)", "math.sin(a)", "math.tan(a)",
              "math.atan2(a, 1.3)", "math.hypot(a, 0.3)", "math.sqrt(a)", "1.0 / a",
-             "math.ceil(a)")
+             "math.ceil(a)",
+             # the branch-free functions of usvtrack.core.vmath (docs/speed.md): independent
+             # calls in a loop vectorise, so their throughput is per element of a SIMD lane
+             "vmath.exp(a)", "vmath.log(a)", "vmath.cos(a)", "vmath.sin(a)", "vmath.tan(a)",
+             "vmath.atan2(a, 1.3)")
 
 
 def ns_per_step(s, reps: int = 5) -> float:
@@ -51,7 +56,7 @@ def _pair(expr: str):
            f"        acc += {expr}\n    return acc\n"
            f"def lat(x, n):\n    a = x\n    for k in range(n):\n"
            f"        a = 0.5 + 1e-3 * ({expr})\n    return a\n")
-    ns: dict = {"math": math}
+    ns: dict = {"math": math, "vmath": vmath}
     exec(src, ns)  # noqa: S102 - fixed expressions above
     return njit(error_model="numpy")(ns["thr"]), njit(error_model="numpy")(ns["lat"])
 
