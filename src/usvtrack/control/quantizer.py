@@ -52,21 +52,25 @@ def _tau_i(i, delta, tau_min):
 
 
 @kernel
-def hlq_level(k, delta, tau_min):
-    """Output magnitude ``L_k`` of HLQ level ``k``."""
-    if k <= 0:
-        return 0.0
-    i = (k + 1) // 2
-    t = _tau_i(i, delta, tau_min)
+def _level_of(k, t, delta):
+    """Output magnitude ``L_k`` of HLQ level ``k`` ≥ 1 from ``t = τ_i``, i = (k+1)//2:
+    ``τ_i`` (k = 2i−1) or ``τ_i (1+δ)`` (k = 2i)."""
     return t if k % 2 == 1 else t * (1.0 + delta)
 
 
 @kernel
-def hlq_up(k, delta, tau_min):
-    """Rising threshold of level ``k`` ≥ 1: ``τ_i`` (k = 2i−1) or ``τ_i/(1−δ)`` (k = 2i)."""
-    i = (k + 1) // 2
-    t = _tau_i(i, delta, tau_min)
+def _up_of(k, t, delta):
+    """Rising threshold ``up_k`` of level ``k`` ≥ 1 from ``t = τ_i``, i = (k+1)//2: ``τ_i``
+    (k = 2i−1) or ``τ_i/(1−δ)`` (k = 2i)."""
     return t if k % 2 == 1 else t / (1.0 - delta)
+
+
+@kernel
+def hlq_level(k, delta, tau_min):
+    """Output magnitude ``L_k`` of HLQ level ``k`` (0 for k ≤ 0)."""
+    if k <= 0:
+        return 0.0
+    return _level_of(k, _tau_i((k + 1) // 2, delta, tau_min), delta)
 
 
 @kernel
@@ -84,9 +88,9 @@ def _tau_c(i, c, delta, tau_min):
 
 @kernel
 def _up_c(k, c, delta, tau_min):
-    """:func:`hlq_up` through the cache ``c`` of :func:`_tau_c`."""
+    """``up_k`` (:func:`_up_of`) through the cache ``c`` of :func:`_tau_c`."""
     t, c = _tau_c((k + 1) // 2, c, delta, tau_min)
-    return (t if k % 2 == 1 else t / (1.0 - delta)), c
+    return _up_of(k, t, delta), c
 
 
 @kernel
@@ -136,8 +140,8 @@ def hlq_step(tau, k, s, delta, tau_min):
         k = 0  # fell below down_1
     if k == 0:
         return 0.0, 0, s, -1.0, tau_min, 0.0
-    t, c = _tau_c((k + 1) // 2, c, delta, tau_min)  # hlq_level(k)
-    q = s * (t if k % 2 == 1 else t * (1.0 + delta))
+    t, c = _tau_c((k + 1) // 2, c, delta, tau_min)
+    q = s * _level_of(k, t, delta)
     hi, c = _up_c(k + 1, c, delta, tau_min)
     if k == 1:
         return q, k, s, tau_min / (1.0 + delta), hi, 1.0
