@@ -60,8 +60,6 @@ __all__ = ["Study", "load_study", "set_field", "GRID_KINDS", "RANDOM_KINDS"]
 
 GRID_KINDS = ("values", "linspace", "logspace", "options")
 RANDOM_KINDS = ("uniform", "normal", "loguniform", "choice")
-#: the random kinds that draw only uniform numbers (one each; ``polar`` three)
-UNIFORM_KINDS = ("uniform", "loguniform", "polar")
 _FIXED = ("simulation.Ts", "simulation.T")
 
 
@@ -113,17 +111,23 @@ class Vary:
                                                                                       int(n))
         return [float(x) for x in pts]
 
+    @property
+    def uniform_numbers(self) -> int | None:
+        """How many uniform numbers one draw of this entry takes (``polar`` 3, ``uniform`` and
+        ``loguniform`` 1), or None for a kind that draws otherwise (``normal``, ``choice``)."""
+        return {"polar": 3, "uniform": 1, "loguniform": 1}.get(self.kind)
+
     def draw_from(self, u: Iterator[float]) -> Any:
-        """:meth:`draw` from the next uniform numbers in [0, 1) of ``u``: the values
-        ``rng.uniform`` gives for the same numbers (``low + (high − low) u``, numpy's own
-        formula), for the kinds of :data:`UNIFORM_KINDS`."""
+        """A draw from the next uniform numbers in [0, 1) of ``u``, for the kinds that take
+        them (:attr:`uniform_numbers`): the values ``rng.uniform`` gives for the same numbers
+        (``low + (high − low) u``, numpy's own formula)."""
         a = self.arg
         if self.kind == "uniform":
             return _uniform(float(a[0]), float(a[1]), next(u))
         if self.kind == "loguniform":
             return float(math.exp(_uniform(math.log(a[0]), math.log(a[1]), next(u))))
         lo, hi = (float(x) for x in a["distance"])  # polar
-        if a["area"]:
+        if a["area"]:  # uniform over the annulus lo <= d <= hi
             d = float(math.sqrt(_uniform(lo * lo, hi * hi, next(u))))
         else:
             d = _uniform(lo, hi, next(u))
@@ -131,24 +135,14 @@ class Vary:
         return d, b, _uniform(float(a["heading"][0]), float(a["heading"][1]), next(u))
 
     def draw(self, rng: np.random.Generator) -> Any:
+        n = self.uniform_numbers
+        if n is not None:
+            return self.draw_from(iter(rng.random(n).tolist()))
         a = self.arg
-        if self.kind == "uniform":
-            return float(rng.uniform(a[0], a[1]))
         if self.kind == "normal":
             return float(rng.normal(a[0], a[1]))
-        if self.kind == "loguniform":
-            return float(math.exp(rng.uniform(math.log(a[0]), math.log(a[1]))))
         if self.kind == "choice":
             return a[int(rng.integers(len(a)))]
-        if self.kind == "polar":
-            lo, hi = a["distance"]
-            if a["area"]:  # uniform over the annulus lo <= d <= hi
-                d = float(math.sqrt(rng.uniform(lo * lo, hi * hi)))
-            else:
-                d = float(rng.uniform(lo, hi))
-            b = float(rng.uniform(*a["bearing"]))
-            h = float(rng.uniform(*a["heading"]))
-            return d, b, h
         raise AssertionError(self.kind)
 
     def columns(self) -> tuple[str, ...]:
@@ -334,11 +328,9 @@ class Study:
     @functools.cached_property
     def _uniform_draws(self) -> int | None:
         """How many uniform numbers a case draws, if all its random entries draw only those
-        (``uniform``, ``loguniform``, ``polar``), else None."""
-        kinds = [v.kind for v in self.vary if not v.is_grid]
-        if any(k not in UNIFORM_KINDS for k in kinds):
-            return None
-        return sum(3 if k == "polar" else 1 for k in kinds)
+        (:attr:`Vary.uniform_numbers`), else None."""
+        counts = [v.uniform_numbers for v in self.vary if not v.is_grid]
+        return None if None in counts else sum(counts)
 
     def _changes(self, v: Vary, val: Any) -> tuple[list[tuple[str, Any]], dict[str, Any]]:
         """The dotted-path changes and stored values of one entry's drawn value."""
