@@ -76,7 +76,7 @@ plt.rcParams.update(_DEFAULT_STYLE)
 _COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 
 #: the file format of every figure written, and the scale of the figure sizes
-_OPTIONS = {"format": "png", "scale": 1.0}
+_OPTIONS = {"format": "png", "style": "default", "scale": 1.0}
 FORMATS = ("png", "pdf", "svg")
 STYLES = ("default", "paper")
 _PAPER_STYLE = {"font.family": "serif", "font.serif": ["DejaVu Serif"], "font.size": 7,
@@ -98,6 +98,7 @@ def figure_options(format: str = "png", style: str = "default") -> None:
     if style not in STYLES:
         raise ConfigError("--style", style, f"must be one of {', '.join(STYLES)}")
     _OPTIONS["format"] = format
+    _OPTIONS["style"] = style
     _OPTIONS["scale"] = figdata.SCALES[style]
     plt.rcParams.update(_PAPER_STYLE if style == "paper" else _DEFAULT_STYLE)
 

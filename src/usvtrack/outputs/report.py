@@ -81,7 +81,8 @@ class _Paper:
 
             self.plots = plots
             if self.format is not None or self.style is not None:
-                plots.figure_options(self.format or "png", self.style or "default")
+                plots.figure_options(self.format or plots.ext(),  # the other one as it is
+                                     self.style or plots._OPTIONS["style"])
             plots.warm_up()
             self.times["figures"] += time.process_time() - t0
             self.draws = process_pool(self.workers, plots.warm_up)
