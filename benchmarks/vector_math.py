@@ -52,9 +52,6 @@ from usvtrack.models.vessel import paper_rhs
 from usvtrack.sim import loop as L
 from usvtrack.sim.simulate import kernel_args
 
-bf_exp = vmath.exp
-bf_cos_sin = vmath.cos_sin
-
 
 @njit(inline="always")
 def libm_cos_sin(x):
@@ -70,7 +67,7 @@ def _loop_libm_exp(x, out):
 @njit(error_model="numpy")
 def _loop_bf_exp(x, out):
     for i in range(x.size):
-        out[i] = bf_exp(x[i])
+        out[i] = vmath.exp(x[i])
 
 
 @njit(error_model="numpy")
@@ -82,7 +79,7 @@ def _loop_libm_cs(x, c, s):
 @njit(error_model="numpy")
 def _loop_bf_cs(x, c, s):
     for i in range(x.size):
-        c[i], s[i] = bf_cos_sin(x[i])
+        c[i], s[i] = vmath.cos_sin(x[i])
 
 
 def _best(f, *args, reps: int = 7) -> float:
@@ -162,7 +159,7 @@ def _block(cos_sin):
 def block_table(sizes=(1, 8, 1024)) -> list[tuple[str, int, float, int]]:
     a = kernel_args(usvtrack.paper_scenario("I"))
     rows = []
-    for name, cs in (("libm", libm_cos_sin), ("branch-free", bf_cos_sin)):
+    for name, cs in (("libm", libm_cos_sin), ("branch-free", vmath.cos_sin)):
         blk = _block(cs)
         for n in sizes:
             X = np.zeros((9, n))
