@@ -21,6 +21,11 @@ Three questions, each answered against libm in the same run:
 3. **A whole control sample in a block**: the paper's law, the disturbance and the RK4 step
    of the package's own kernels, vehicle after vehicle against all vehicles advanced together
    at each sample (each vehicle's state carried in a row between samples).
+4. **The same sample vectorised**: the same kernels with their libm calls rebound to
+   :mod:`usvtrack.core.vmath`, inlined, over a block whose loop LLVM vectorises
+   (``benchmarks/_vectorised_sample.py``, in a process of its own: the recipe's four parts
+   are in its docstring), one vehicle after another against the block, and whether both give
+   the same bits.
 
 Measured here (2026-12-14, 2 cores, AVX-512; docs/speed.md): the branch-free ``exp`` is 1.7
 against libm's 8.6 ns an element, ``cos`` and ``sin`` 2.9 against 20.9, both within 1 ulp of
@@ -262,6 +267,20 @@ def sample_table(sizes=(1, 64, 1024)) -> list[tuple[int, float, float, bool]]:
     return rows
 
 
+def vectorised_table() -> dict:
+    """The fourth table's numbers, from ``_vectorised_sample.py`` run in a child process (its
+    rebinding of the kernels' math and its LLVM options hold for the whole process)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    child = Path(__file__).with_name("_vectorised_sample.py")
+    done = subprocess.run([sys.executable, str(child)], capture_output=True, text=True,
+                          check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 def remarks() -> None:
     """Compile the whole-sample block afresh with LLVM's loop-vectorize remarks on; print them,
     counted (stderr is where LLVM writes them, so they are read back from a child)."""
@@ -304,6 +323,14 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for B, t1, t2, same in sample_table():
         print(f"| Scenario I | {B} | {t1:.1f} | {t2:.1f} | {same} |")
+    print()
+    v = vectorised_table()
+    print("| the same sample, vmath, vectorised | vehicles | one by one [ns] | in a block [ns] | "
+          "same bits |")
+    print("|---|---|---|---|---|")
+    for B, t1, t2, same in v["rows"]:
+        print(f"| Scenario I | {B} | {t1:.1f} | {t2:.1f} | {same} |")
+    print(f"\n(block loop: {v['packed']} packed instructions; compiled in {v['compile_s']:.1f} s)")
 
 
 if __name__ == "__main__":

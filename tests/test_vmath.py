@@ -147,3 +147,34 @@ def test_llvm_vectorises_loops_of_them():
     for fn, args in ((_map1, (vmath.exp, x)), (_map1, (vmath.log, x)), (_map_cs, (x,)),
                      (_loop_atan2, (x, x[::-1].copy()))):
         assert _packed(fn, *args) > 20, (fn, args[0])
+
+
+@njit(error_model="numpy")  # as every kernel: no division check, no branch
+def _loop_sqrt(x):
+    out = np.empty_like(x)
+    for i in range(x.size):
+        out[i] = vmath.sqrt(x[i])
+    return out
+
+
+def test_sqrt_has_the_bits_of_libm():
+    """IEEE 754 rounds the square root correctly, so the bare instruction and libm agree to the
+    bit: the kernels' ``sqrt`` moved from ``math.sqrt`` to it without changing a result."""
+    x = np.concatenate([np.exp(RNG.uniform(-740.0, 709.0, 100_000)), RNG.uniform(0, 4, 10_000),
+                        [0.0, -0.0, 5e-324, 2.2e-308, 1.0, 4.0, 1.8e308, math.inf]])
+    want = np.array([math.sqrt(v) for v in x])
+    assert np.array_equal(_loop_sqrt(x).view(np.int64), want.view(np.int64))
+    assert np.array_equal(np.array([vmath.sqrt(v) for v in x[::101]]), want[::101])
+    assert math.copysign(1.0, vmath.sqrt(-0.0)) == -1.0  # sqrt(-0) = -0
+    assert all(math.isnan(vmath.sqrt(v)) for v in (-1.0, -math.inf, math.nan, -5e-324))
+    assert vmath.sqrt(9) == 3.0  # an integer argument is converted
+
+
+@pytest.mark.skipif(not re.search(r"\bavx2?\b", open("/proc/cpuinfo").read()
+                                  if __import__("os").path.exists("/proc/cpuinfo") else ""),
+                    reason="no AVX on this CPU: nothing to vectorise to")
+def test_llvm_vectorises_a_loop_of_sqrt():
+    x = np.linspace(0.1, 10.0, 64)
+    _loop_sqrt(x)
+    asm = _loop_sqrt.inspect_asm(_loop_sqrt.signatures[0])
+    assert re.search(r"\bvsqrtpd\b[^\n]*[yz]mm", asm)

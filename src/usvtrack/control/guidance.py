@@ -40,6 +40,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Controller
 from ..core.jit import kernel
 from ..core.params import Params, param
@@ -157,6 +158,6 @@ def los_guidance(eta_nu, ref, track, pg):
     psi_los_dot = (X * Y_dot - Y * X_dot) / L2
     beta = sideslip(u, v)
     psi_ref = wrap_angle(psi_los - pg[G_CRAB] * beta)  # course, not bow, on the LOS
-    U_ref = math.sqrt(xd_dot * xd_dot + yd_dot * yd_dot)
+    U_ref = vmath.sqrt(xd_dot * xd_dot + yd_dot * yd_dot)
     u_d = clamp(U_ref * math.cos(psi_d - psi) + pg[G_KS] * s_e, 0.0, pg[G_UMAX])
     return psi_los, psi_los_dot, psi_ref, beta, s_e, e_c, u_d

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Controller
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
@@ -320,9 +321,9 @@ def _channel(e, eta, beta, D_hat, lam, h, gain, eps, m):
     ``eps`` ε1 or ε2, ``m`` m11 or m33. Returns ``(τ*, τ)``.
     """
     bh = beta * beta * h * h
-    k = bh / math.sqrt(bh * e * e + eps) + D_hat * D_hat / math.sqrt(
+    k = bh / vmath.sqrt(bh * e * e + eps) + D_hat * D_hat / vmath.sqrt(
         D_hat * D_hat * e * e + eps)  # (33), (56)
-    tau_star = eta * eta * e / math.sqrt(eta * eta * e * e + eps) + (gain + k) * e  # (32), (55)
+    tau_star = eta * eta * e / vmath.sqrt(eta * eta * e * e + eps) + (gain + k) * e  # (32), (55)
     return tau_star, m * lam * tau_star  # (31), (54)
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import vmath
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
 
@@ -108,6 +109,14 @@ class RBFParams(Params):
 
 
 @kernel
+def _nodes(p):
+    """The number of nodes m of the layout :meth:`RBFParams.kernel_params` (``9 + 5m``
+    values), from the tuple's length: a constant of the compiled code, not a value read at
+    run time, so that loops over the nodes have a fixed count."""
+    return (len(p) - 9) // 5
+
+
+@kernel
 def rbf_norm(u, v, r, p):
     """``h = ‖h(ν)‖`` for ν = [u, v, r]: ``sqrt(Σ_j exp(−2‖ν − c_j‖²/(2σ_j²)))`` (8).
 
@@ -117,7 +126,7 @@ def rbf_norm(u, v, r, p):
     """
     if p[0] != 0.0:
         return rbf_norm_lattice(u, v, r, p)
-    m = int(p[1])
+    m = _nodes(p)
     c = 9 + m  # offset of the centres
     w = c + 3 * m  # offset of 1/(2σ²)
     acc = 0.0
@@ -127,7 +136,7 @@ def rbf_norm(u, v, r, p):
         dr = r - p[c + 3 * j + 2]
         hj = math.exp(-(du * du + dv * dv + dr * dr) * p[w + j])  # (7)
         acc += hj * hj
-    return math.sqrt(acc)
+    return vmath.sqrt(acc)
 
 
 @kernel
@@ -143,35 +152,34 @@ def rbf_norm_lattice(u, v, r, lat):
     (and outside it the far side only decays), so every ratio is at most 1: the terms shrink
     from ``T_0 = 1`` and nothing overflows.
     """
-    m = int(lat[1])
+    m = _nodes(lat)
     inv_s2 = lat[8]
     ss = lat[9]
     pu = u - lat[2]
     pv = v - lat[3]
     pr = r - lat[4]
     proj = (pu * lat[5] + pv * lat[6] + pr * lat[7]) / ss if ss > 0.0 else 0.0
-    js = int(math.floor(proj + 0.5))
-    if js < 0:
-        js = 0
-    elif js > m - 1:
-        js = m - 1
+    js = min(max(math.floor(proj + 0.5), 0.0), m - 1.0)  # the nearest centre, as a float
     wu = pu - js * lat[5]
     wv = pv - js * lat[6]
     wr = pr - js * lat[7]
     A = math.exp(-(wu * wu + wv * wv + wr * wr) * inv_s2)
     ws = (wu * lat[5] + wv * lat[6] + wr * lat[7]) * 2.0 * inv_s2
     B = math.exp(ws)
+    # both walks run over all m − 1 ratios and add only the terms inside the lattice: a fixed
+    # count known to the compiler (no early exit, no branch), so a loop over vehicles of this
+    # can run in SIMD lanes; a term left out adds exactly 0.0, so the sum is the same
     acc = 1.0  # T_0
     term = 1.0
-    for k in range(m - 1 - js):  # T_1, T_2, … towards the last centre
+    for k in range(m - 1):  # T_1, T_2, … towards the last centre
         term *= B * lat[10 + k]
-        acc += term
+        acc += term if k < m - 1 - js else 0.0
     Binv = 1.0 / B
     term = 1.0
-    for k in range(js):  # T_-1, T_-2, … towards the first centre
+    for k in range(m - 1):  # T_-1, T_-2, … towards the first centre
         term *= Binv * lat[10 + k]
-        acc += term
-    return math.sqrt(A * acc)
+        acc += term if k < js else 0.0
+    return vmath.sqrt(A * acc)
 
 
 def feature_norm(nu: np.ndarray, params: RBFParams) -> np.ndarray:

@@ -17,7 +17,11 @@ function      domain tested                                max ulp
 ``cos_sin``   |x| <= 1e5 (NaN beyond 1.6e6, see the note)  1
 ``tan``       |x| <= 1e5, away from the poles              3
 ``atan2``     every quadrant, zeros and infinities         2
+``sqrt``      (0, 1.8e308], zeros, subnormals, inf, NaN    0
 ============  ===========================================  =======
+
+``sqrt`` is the instruction itself (``llvm.sqrt.f64``): IEEE 754 rounds it correctly, so it has
+libm's bits, without the call that ``math.sqrt`` can leave in a loop.
 
 Sources: the reduction constants and the sine, cosine and logarithm polynomials are fdlibm's
 (``e_exp.c``, ``e_log.c``, ``k_sin.c``, ``k_cos.c``, ``e_rem_pio2.c``), the arctangent's the
@@ -36,7 +40,7 @@ from numba.extending import intrinsic
 
 from .jit import kernel
 
-__all__ = ["exp", "log", "cos_sin", "sin", "cos", "tan", "atan2", "TRIG_MAX"]
+__all__ = ["exp", "log", "cos_sin", "sin", "cos", "tan", "atan2", "sqrt", "TRIG_MAX"]
 
 
 @intrinsic
@@ -59,6 +63,29 @@ def _bits(typingctx, x):
         return builder.bitcast(args[0], ir.IntType(64))
 
     return sig, codegen
+
+
+@intrinsic
+def _sqrt(typingctx, x):
+    """LLVM's ``llvm.sqrt.f64`` of ``x`` (converted to float64)."""
+    if not isinstance(x, (types.Float, types.Integer, types.Boolean)):
+        return None
+    sig = types.float64(x)
+
+    def codegen(context, builder, sig, args):
+        v = context.cast(builder, args[0], sig.args[0], types.float64)
+        fn = builder.module.declare_intrinsic("llvm.sqrt", [ir.DoubleType()])
+        return builder.call(fn, [v])
+
+    return sig, codegen
+
+
+@kernel(inline=True)
+def sqrt(x):
+    """``√x``, correctly rounded (IEEE 754), so the same bits as libm's ``sqrt``; NaN for
+    ``x < 0``. ``math.sqrt`` compiles to a call guarded by a branch for C's ``errno``, which
+    stops LLVM from vectorising a loop; this is the bare instruction."""
+    return _sqrt(x)
 
 
 _SHIFT = 6755399441055744.0  # 1.5·2^52: (x + SHIFT) − SHIFT rounds x to the nearest integer

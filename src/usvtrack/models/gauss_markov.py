@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Disturbance
 from ..core.jit import kernel
 from ..core.params import Params, param
@@ -69,7 +70,7 @@ def normal(seed, k, axis):
                                                  + np.uint64(axis)))
     u1 = (float(base >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
     u2 = (float(_splitmix(base) >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
-    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+    return vmath.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
 
 @kernel

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Reference
 from ..core.jit import kernel
 from ..core.params import Params, param
@@ -60,7 +61,7 @@ def target_rhs(t, c, s, eta_d, p):
 def target_output(t, eta_d, p):
     """The reference point and its rates: ``(x_d, y_d, ψ_d, ẋ_d, ẏ_d, ψ̇_d)`` from (9)."""
     psi_d = eta_d[2]
-    xd_dot, yd_dot, R_d = target_rhs(t, np.cos(psi_d), np.sin(psi_d), eta_d, p)
+    xd_dot, yd_dot, R_d = target_rhs(t, math.cos(psi_d), math.sin(psi_d), eta_d, p)
     return eta_d[0], eta_d[1], psi_d, xd_dot, yd_dot, R_d
 
 
@@ -102,7 +103,7 @@ def position_error(x, y, x_d, y_d):
     """(10): ``(x_e, y_e, R_e)``, the position error and the distance to the reference."""
     x_e = x_d - x
     y_e = y_d - y
-    return x_e, y_e, math.sqrt(x_e * x_e + y_e * y_e)
+    return x_e, y_e, vmath.sqrt(x_e * x_e + y_e * y_e)
 
 
 @kernel

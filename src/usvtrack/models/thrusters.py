@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Thruster
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
@@ -173,7 +174,7 @@ def prop_thrust(n, k_pos, k_neg):
 @kernel
 def prop_speed(T, k_pos, k_neg, n_min, n_max):
     """The speed that gives thrust ``T``, clipped to ``[n_min, n_max]``; ``(n, clipped)``."""
-    n = math.sqrt(T / k_pos) if T >= 0.0 else -math.sqrt(-T / k_neg)
+    n = vmath.sqrt(T / k_pos) if T >= 0.0 else -vmath.sqrt(-T / k_neg)
     if n > n_max:
         return n_max, True
     if n < n_min:
@@ -326,9 +327,9 @@ def cs2_speed(T, k_pos, k_neg, a_pos, a_neg, n_min, n_max):
     the root ``≤ 0`` of ``k_− n² − a_− n = −T``, written ``2T / (a_− + √(a_−² − 4 k_− T))`` so
     that it loses no digits as ``T → 0``."""
     if T >= 0.0:
-        n = (a_pos + math.sqrt(a_pos * a_pos + 4.0 * k_pos * T)) / (2.0 * k_pos)
+        n = (a_pos + vmath.sqrt(a_pos * a_pos + 4.0 * k_pos * T)) / (2.0 * k_pos)
     else:
-        n = 2.0 * T / (a_neg + math.sqrt(a_neg * a_neg - 4.0 * k_neg * T))
+        n = 2.0 * T / (a_neg + vmath.sqrt(a_neg * a_neg - 4.0 * k_neg * T))
     if n > n_max:
         return n_max, True
     if n < n_min:

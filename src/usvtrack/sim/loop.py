@@ -24,6 +24,7 @@ import numpy as np
 from usvtrack.control.funnel import B_INF, performance_bound
 from usvtrack.control.paper import paper_init, paper_step
 from usvtrack.control.quantizer import quantizer_init, quantizer_step
+from usvtrack.core import vmath
 from usvtrack.core.jit import all_finite, current_of, kernel, store, unflatten
 from usvtrack.core.status import (
     D_BOUND,
@@ -198,8 +199,8 @@ def _deliver(k, Ts, Qu, Qr, changed, ls, ts, pl, pt):
 def _blown_up(R_n, R_n_prev, eta_nu, ref):
     """A bound crossing caused by a blow-up of the state: R_n rose by more than ``JUMP_RN`` in
     one sample while the speed exceeded ``JUMP_SPEED_FACTOR`` times the reference's."""
-    speed = math.sqrt(eta_nu[3] * eta_nu[3] + eta_nu[4] * eta_nu[4])
-    U = math.sqrt(ref[3] * ref[3] + ref[4] * ref[4])
+    speed = vmath.sqrt(eta_nu[3] * eta_nu[3] + eta_nu[4] * eta_nu[4])
+    U = vmath.sqrt(ref[3] * ref[3] + ref[4] * ref[4])
     return R_n - R_n_prev > JUMP_RN and speed > JUMP_SPEED_FACTOR * max(U, 0.1)
 
 
@@ -384,8 +385,8 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
     info[I_SAT_U] = sat_u
     info[I_SAT_R] = sat_r
     info[I_RN_PREV] = R_n_prev
-    info[I_SPEED] = math.sqrt(eta_nu[3] * eta_nu[3] + eta_nu[4] * eta_nu[4])
-    info[I_REF_SPEED] = math.sqrt(ref[3] * ref[3] + ref[4] * ref[4])
+    info[I_SPEED] = vmath.sqrt(eta_nu[3] * eta_nu[3] + eta_nu[4] * eta_nu[4])
+    info[I_REF_SPEED] = vmath.sqrt(ref[3] * ref[3] + ref[4] * ref[4])
     info[I_IAE] = iae
     info[I_ITAE] = itae
     info[I_TV_U] = tv_u
