@@ -74,8 +74,8 @@ def _hypot(x, y):
 
 VM.hypot = _hypot
 
+import _sample_kernels as S  # noqa: E402
 import usvtrack  # noqa: E402
-from usvtrack.sim import loop as L  # noqa: E402
 from usvtrack.sim.simulate import kernel_args  # noqa: E402
 
 for _mod_name, _mod in list(sys.modules.items()):
@@ -131,24 +131,8 @@ def _save(C, base, value):
     return _compile(f"def impl(C, base, value):\n{body}    return 0\n")
 
 
-@njit(error_model="numpy")
-def _first(a):
-    xs = L.initial_state(a.eta_nu0, a.pr)
-    ref, eta_nu, track = L._measure(0.0, xs, a.pr, a.pf)
-    _status, _detail, cs = L.controller_init(0.0, eta_nu, ref, track, a.pm, a.pc)
-    return (xs, cs)
-
-
-@njit(error_model="numpy", inline="always")
-def _sample(k, Ts, carry, a):
-    """The same sample as vector_math.py's: the paper's law, its disturbance, the RK4 step."""
-    xs, cs = carry
-    t = k * Ts
-    ref, eta_nu, track = L._measure(t, xs, a.pr, a.pf)
-    _st, _det, tau_u, tau_r, _sig, cs_next = L.controller_step(t, Ts, eta_nu, ref, track, cs,
-                                                               a.pm, a.pc)
-    w = L.disturbance_stages(t, Ts, (), a.pd)
-    return (L.rk4_step(t, Ts, xs, (tau_u, 0.0, tau_r), w, a.pv, a.pr), cs_next)
+_first = njit(error_model="numpy")(S.first)
+_sample = njit(error_model="numpy", inline="always")(S.sample)
 
 
 @njit(error_model="numpy")
@@ -165,13 +149,7 @@ def _in_block(B, N, Ts, a, out):
         out[i] = C[i * STRIDE]
 
 
-@njit(error_model="numpy")
-def _one_by_one(B, N, Ts, a, out):
-    for i in range(B):
-        c = _first(a)
-        for k in range(N):
-            c = _sample(k, Ts, c, a)
-        out[i] = c[0][0]
+_one_by_one = njit(error_model="numpy")(S.one_by_one(_first, _sample))
 
 
 def _best(f, *args, reps: int = 3) -> float:

@@ -49,12 +49,12 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
+import _sample_kernels as S
 import usvtrack
 from usvtrack.core import vmath
 from usvtrack.core.jit import unflatten
 from usvtrack.models.reference import target_rhs
 from usvtrack.models.vessel import paper_rhs
-from usvtrack.sim import loop as L
 from usvtrack.sim.simulate import kernel_args
 
 
@@ -203,34 +203,9 @@ def _put(row, off, value):
     return ns["impl"]
 
 
-@njit(error_model="numpy")
-def _first(a):
-    xs = L.initial_state(a.eta_nu0, a.pr)
-    ref, eta_nu, track = L._measure(0.0, xs, a.pr, a.pf)
-    _status, _detail, cs = L.controller_init(0.0, eta_nu, ref, track, a.pm, a.pc)
-    return (xs, cs)
-
-
-@njit(error_model="numpy")
-def _sample(k, Ts, carry, a):
-    """A control sample of the package's own kernels (the paper's law, its disturbance and the
-    RK4 step; quantizers, link and book-keeping left out)."""
-    xs, cs = carry
-    t = k * Ts
-    ref, eta_nu, track = L._measure(t, xs, a.pr, a.pf)
-    _st, _det, tau_u, tau_r, _sig, cs_next = L.controller_step(t, Ts, eta_nu, ref, track, cs,
-                                                               a.pm, a.pc)
-    w = L.disturbance_stages(t, Ts, (), a.pd)
-    return (L.rk4_step(t, Ts, xs, (tau_u, 0.0, tau_r), w, a.pv, a.pr), cs_next)
-
-
-@njit(error_model="numpy")
-def _one_by_one(B, N, Ts, a, out):
-    for i in range(B):
-        c = _first(a)
-        for k in range(N):
-            c = _sample(k, Ts, c, a)
-        out[i] = c[0][0]
+_first = njit(error_model="numpy")(S.first)
+_sample = njit(error_model="numpy")(S.sample)
+_one_by_one = njit(error_model="numpy")(S.one_by_one(_first, _sample))
 
 
 @njit(error_model="numpy")
