@@ -1,10 +1,24 @@
 """The control sample that ``vector_math.py`` and ``_vectorised_sample.py`` both time, as plain
 functions: each script compiles them with its own options (the second inlines them, after
-rebinding the kernels' math to :mod:`usvtrack.core.vmath`)."""
+rebinding the kernels' math to :mod:`usvtrack.core.vmath`); and the timer both use."""
 
 from __future__ import annotations
 
+import math
+import time
+
 from usvtrack.sim import loop as L
+
+
+def best(f, *args, reps: int = 7) -> float:
+    """The shortest of ``reps`` timed calls of ``f(*args)``, after one untimed (warm) call."""
+    f(*args)
+    shortest = math.inf
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        f(*args)
+        shortest = min(shortest, time.perf_counter() - t0)
+    return shortest
 
 
 def first(a):

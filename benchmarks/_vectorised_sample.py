@@ -152,13 +152,7 @@ def _in_block(B, N, Ts, a, out):
 _one_by_one = njit(error_model="numpy")(S.one_by_one(_first, _sample))
 
 
-def _best(f, *args, reps: int = 3) -> float:
-    best = math.inf
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        f(*args)
-        best = min(best, time.perf_counter() - t0)
-    return best
+_best = S.best
 
 
 def main() -> None:

@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import math
 import re
-import time
 
 import numpy as np
 from numba import njit, types
@@ -87,14 +86,7 @@ def _loop_bf_cs(x, c, s):
         c[i], s[i] = vmath.cos_sin(x[i])
 
 
-def _best(f, *args, reps: int = 7) -> float:
-    f(*args)
-    best = math.inf
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        f(*args)
-        best = min(best, time.perf_counter() - t0)
-    return best
+_best = S.best
 
 
 def _ulp(got: np.ndarray, want: np.ndarray) -> float:
