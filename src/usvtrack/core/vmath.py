@@ -83,8 +83,9 @@ def _sqrt(typingctx, x):
 @kernel(inline=True)
 def sqrt(x):
     """``√x``, correctly rounded (IEEE 754), so the same bits as libm's ``sqrt``; NaN for
-    ``x < 0``. ``math.sqrt`` compiles to a call guarded by a branch for C's ``errno``, which
-    stops LLVM from vectorising a loop; this is the bare instruction."""
+    ``x < 0``. ``math.sqrt`` compiles to libm's ``sqrt``, guarded for C's ``errno``; LLVM
+    vectorises a plain loop of it, but in the whole control sample the call stayed and kept
+    the loop over vehicles scalar (docs/speed.md). This is the bare instruction."""
     return _sqrt(x)
 
 
