@@ -104,17 +104,20 @@ def _summaries(chunk) -> list:
 
 def child_batch(n: int, T: float, workers: int | None, mode: str = "rows") -> None:
     """Run one batch and print its timing and peak memory as JSON (runs in a fresh process).
-    ``mode``: ``rows`` (simulate_batch: compiled calls over array rows) or ``per-case``."""
+    ``mode``: ``rows`` (simulate_batch: the vectorised block over array rows), ``scalar``
+    (the same rows case after case, ``vectorised=False``: the batch path of 0.5) or
+    ``per-case``."""
     import usvtrack
 
     cfgs = batch_configs(n, T)
     warm = cfgs[0].replace(simulation=cfgs[0].simulation.replace(T=0.01))
-    usvtrack.simulate_batch([warm], workers=1)  # load both kernels
+    usvtrack.simulate_batch([warm], workers=1, vectorised=True)  # load the kernels
+    usvtrack.simulate_batch([warm], workers=1, vectorised=False)
     usvtrack.simulate(warm)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0 = time.perf_counter()
-    if mode == "rows":
-        summaries = usvtrack.simulate_batch(cfgs, workers=workers)
+    if mode in ("rows", "scalar"):
+        summaries = usvtrack.simulate_batch(cfgs, workers=workers, vectorised=mode == "rows")
     else:
         summaries = _per_case(cfgs, workers)
     dt = time.perf_counter() - t0
@@ -280,9 +283,9 @@ def main() -> int:
     res["single_best_seconds"] = {"value": single["best"], "unit": "s"}
     sizes = (1, 100, 1000) if args.quick else (1, 100, 10000)
     big = sizes[-1]
-    for n, mode in [*((n, "rows") for n in sizes), (big, "per-case")]:
+    for n, mode in [*((n, "rows") for n in sizes), (big, "scalar"), (big, "per-case")]:
         out = _child(["--child-batch", str(n), "--batch-T", str(args.batch_T)], mode, args)
-        key = f"batch_{n}" + ("" if mode == "rows" else "_per_case")
+        key = f"batch_{n}" + {"rows": "", "scalar": "_scalar", "per-case": "_per_case"}[mode]
         res[key] = {"value": out["vehicle_steps"] / out["seconds"], "unit": "vehicle-steps/s",
                     "detail": out}
         print(f"  batch {n} ({mode}): {out['seconds']:.2f} s", flush=True)
@@ -305,8 +308,10 @@ def main() -> int:
         ("single 200 s run (200,000 steps, every sample logged), median", "single_seconds"),
         ("  the same, best of 11", "single_best_seconds"),
         ("single run speed (median)", "single_steps_per_s"),
-        *[(f"batch of {n:,} cases x {args.batch_T:g} s (compiled rows)", f"batch_{n}")
+        *[(f"batch of {n:,} cases x {args.batch_T:g} s (vectorised block)", f"batch_{n}")
           for n in sizes],
+        (f"  {big:,} cases, compiled rows case after case (vectorised=False)",
+         f"batch_{big}_scalar"),
         (f"  {big:,} cases, case by case (the 0.2 path, today's code)",
          f"batch_{big}_per_case"),
         (f"study of {res['study']['detail']['cases']:,} cases x {args.study_T:g} s (arrays)",
@@ -331,7 +336,8 @@ def main() -> int:
             line += f" {b:14.4g} {v / b:7.2f}x"
         print(line)
     print()
-    for key in [f"batch_{n}" for n in sizes] + [f"batch_{big}_per_case", "study",
+    for key in [f"batch_{n}" for n in sizes] + [f"batch_{big}_scalar", f"batch_{big}_per_case",
+                                                 "study",
                                                  "study_per_case"]:
         d = res[key]["detail"]
         done = (f"{d['ok']} ok of {d['cases']}" if "ok" in d
@@ -341,7 +347,9 @@ def main() -> int:
               f"{d['rss_before_mb']:.0f} MB), largest worker {d['rss_children_mb']:.0f} MB, "
               f"{done}")
     b, s = res[f"batch_{big}"]["value"], res[f"batch_{big}_per_case"]["value"]
-    print(f"compiled rows / case by case, same run: batch {b / s:.2f}x, study "
+    print(f"vectorised block / compiled rows case after case, same run: "
+          f"{b / res[f'batch_{big}_scalar']['value']:.2f}x")
+    print(f"vectorised block / case by case, same run: batch {b / s:.2f}x, study "
           f"{res['study']['value'] / res['study_per_case']['value']:.2f}x")
     print(f"usvtrack paper: {res['paper']['split']}")
     if args.save:

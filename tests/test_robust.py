@@ -83,17 +83,27 @@ def test_robust_parameters_are_validated():
 # ---- holding the stress study (docs/robust.md, "Holding the stress study") -------------------
 #: the switches added to hold the stress study; all off: the variant of commit 2ab3de9
 NEW_OFF = dict(slope_max=0.0, lambda_leak=0.0, inner_barrier=0.0, los_slope_max=0.0)
-#: robust-I under the variant of commit 2ab3de9 (before the new switches), to the bit
-ROBUST_I_BEFORE = {"max_R_n": 0.25003881406304407, "rms_R_e_last_50s": 0.006358745145323623,
-                   "final_R_e": 0.006962093995582704, "transmissions_u": 3998,
-                   "transmissions_r": 17032, "effort_u": 18.43105345701308,
-                   "effort_r": 0.800098594945634}
+#: robust-I with the new switches off, to the bit, since the kernels' elementary functions are
+#: usvtrack.core.vmath's (pinned at that change, when the test below still held with libm's)
+ROBUST_I_BEFORE = {"max_R_n": 0.25003881406304407, "rms_R_e_last_50s": 0.0063587597014974385,
+                   "final_R_e": 0.006962307368579408, "transmissions_u": 4002,
+                   "transmissions_r": 17063, "effort_u": 18.43105341433052,
+                   "effort_r": 0.8000971876977311}
+#: the same run under the variant of commit 2ab3de9 (before the new switches), libm's functions
+ROBUST_I_LIBM = {"max_R_n": 0.25003881406304407, "rms_R_e_last_50s": 0.006358745145323623,
+                 "final_R_e": 0.006962093995582704, "transmissions_u": 3998,
+                 "transmissions_r": 17032, "effort_u": 18.43105345701308,
+                 "effort_r": 0.800098594945634}
 
 
 def test_new_switches_off_restore_the_previous_variant():
     s = usvtrack.paper_scenario("robust-I")
     r = usvtrack.simulate(s.replace(controller=s.controller.replace(**NEW_OFF)))
     assert {k: r.summary[k] for k in ROBUST_I_BEFORE} == ROBUST_I_BEFORE
+    # the last bits of the elementary functions move the run by no more than rounding does:
+    # the errors agree to 1e-4, the transmission counts (events at thresholds) to 0.5 %
+    for k, v in ROBUST_I_LIBM.items():
+        assert r.summary[k] == pytest.approx(v, rel=5e-3 if "trans" in k else 1e-4), k
 
 
 @pytest.mark.parametrize("switch", sorted(NEW_OFF))

@@ -40,9 +40,9 @@ transform, is ``adaptive-nn``).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
+from ..core import vmath
 from ..core.jit import kernel
 from ..core.params import param
 from ..core.status import D_NONE, OK
@@ -113,7 +113,7 @@ def backstepping_step(t, Ts, eta_nu, ref, track, state, pm, pk):
     r_e = r_c - r
     tau_r = m33 * (rc_dot + pk[K_R] * r_e + psi_e) - (m11 - m22) * u * v + pk[D_R] * r  # step 2
     tau_u = m11 * (uc_dot + pk[K_U] * u_e) - m22 * v * r + pk[D_U] * u
-    decay = math.exp(-Ts / iota)  # exact discretization of the filters
+    decay = vmath.exp(-Ts / iota)  # exact discretization of the filters
     nxt = (u_d + (u_c - u_d) * decay, alpha_r + (r_c - alpha_r) * decay)
     sig = (psi_los, psi_ref, beta, s_e, e_c, u_d, psi_e, alpha_r, u_e, r_e)
     return OK, D_NONE, tau_u, tau_r, sig, nxt

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import vmath
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
 
@@ -42,7 +43,7 @@ class PerformanceParams(Params):
 @kernel
 def performance_bound(t, p):
     """Returns ``(b1(t), ḃ1(t))``."""
-    e = math.exp(-p[L] * t)
+    e = vmath.exp(-p[L] * t)
     return (p[B0] - p[B_INF]) * e + p[B_INF], -p[L] * (p[B0] - p[B_INF]) * e
 
 
@@ -52,7 +53,7 @@ def transform(R_e, b):
     R_n = R_e / b  # (16)
     if not R_n < 1.0:  # also catches NaN
         return False, R_n, math.inf, math.inf
-    R_t = math.tan(0.5 * math.pi * R_n)  # (17)
+    R_t = vmath.tan(0.5 * math.pi * R_n)  # (17)
     Gamma_R = math.pi * (1.0 + R_t * R_t) / (2.0 * b)  # (19)
     return True, R_n, R_t, Gamma_R
 

@@ -34,7 +34,6 @@ only have to null their own errors).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -131,7 +130,7 @@ def integrate_clamped(z, e, Ts, gain, limit):
 @kernel
 def sideslip(u, v):
     """``β = atan2(v, max(|u|, u_β))`` (docs/robust.md, ``crab``)."""
-    return math.atan2(v, max(abs(u), U_BETA))
+    return vmath.atan2(v, max(abs(u), U_BETA))
 
 
 @kernel
@@ -145,13 +144,13 @@ def los_guidance(eta_nu, ref, track, pg):
     psi_d, xd_dot, yd_dot, psi_d_dot = ref[2], ref[3], ref[4], ref[5]
     x_e, y_e = track[0], track[1]  # (10)
     Delta = pg[G_DELTA]
-    cd, sd = math.cos(psi_d), math.sin(psi_d)
+    cd, sd = vmath.cos(psi_d), vmath.sin(psi_d)
     s_e = x_e * cd + y_e * sd  # along-track error in the path frame
     e_c = -x_e * sd + y_e * cd  # cross-track error
     X = x_e + Delta * cd  # vector from the vessel to the aim point
     Y = y_e + Delta * sd
-    psi_los = math.atan2(Y, X)
-    c, s = math.cos(psi), math.sin(psi)
+    psi_los = vmath.atan2(Y, X)
+    c, s = vmath.cos(psi), vmath.sin(psi)
     X_dot = xd_dot - (u * c - v * s) - Delta * sd * psi_d_dot  # (1) and the tangent's rotation
     Y_dot = yd_dot - (u * s + v * c) + Delta * cd * psi_d_dot
     L2 = max(X * X + Y * Y, 0.25 * Delta * Delta)  # floored at (Delta/2)^2: module docstring
@@ -159,5 +158,5 @@ def los_guidance(eta_nu, ref, track, pg):
     beta = sideslip(u, v)
     psi_ref = wrap_angle(psi_los - pg[G_CRAB] * beta)  # course, not bow, on the LOS
     U_ref = vmath.sqrt(xd_dot * xd_dot + yd_dot * yd_dot)
-    u_d = clamp(U_ref * math.cos(psi_d - psi) + pg[G_KS] * s_e, 0.0, pg[G_UMAX])
+    u_d = clamp(U_ref * vmath.cos(psi_d - psi) + pg[G_KS] * s_e, 0.0, pg[G_UMAX])
     return psi_los, psi_los_dot, psi_ref, beta, s_e, e_c, u_d

@@ -205,7 +205,7 @@ def _virtual_controls(eta_nu, ref, track, pc):
     # robust: the line-of-sight rate in (45) moves by U dψ/R_e when the course turns by dψ, a
     # feedback gain U/R_e (100 1/s at U = 0.5 m/s, R_e = 5 mm); keep Ts U_d/ρ <= los_slope_max
     if rho > 0.0 and pc[LOS_MAX] > 0.0:
-        rho = max(rho, pc[TS] * math.hypot(xd_dot, yd_dot) / pc[LOS_MAX])
+        rho = max(rho, pc[TS] * vmath.hypot(xd_dot, yd_dot) / pc[LOS_MAX])
     num = (pc[K1] * _position_error(R_t, b1, rho, pc) - R_n * b1_dot + xd_dot * cos_r
            + yd_dot * sin_r - v * sin_e)
     if eps_c > 0.0:  # robust: bounded division, exact when the bow is on the line of sight
@@ -214,7 +214,7 @@ def _virtual_controls(eta_nu, ref, track, pc):
         alpha_u = num / cos_e
     psi_y = psi_e
     if pc[CRAB] != 0.0:  # robust: aim the course, not the bow, at the target (sideslip beta)
-        beta = math.atan2(v, max(abs(u), 0.1))
+        beta = vmath.atan2(v, max(abs(u), 0.1))
         psi_y = wrap_angle(psi_e - beta)
     alpha_r = pc[K3] * psi_y + psi_r_dot  # (45)
     return (OK, D_NONE, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,
@@ -233,7 +233,7 @@ def _position_error(R_t, b1, rho, pc):
     """
     if rho <= 0.0:
         return R_t
-    R_t_ref = math.tan(0.5 * math.pi * min(rho / b1, 0.5))  # (17) at R_e = standoff
+    R_t_ref = vmath.tan(0.5 * math.pi * min(rho / b1, 0.5))  # (17) at R_e = standoff
     if pc[BARRIER] != 0.0:  # robust: V = 0 at R_t,ref, a barrier at R_t = 0
         return R_t - R_t_ref * R_t_ref / max(R_t, 1e-12)
     return R_t - R_t_ref

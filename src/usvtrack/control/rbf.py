@@ -134,7 +134,7 @@ def rbf_norm(u, v, r, p):
         du = u - p[c + 3 * j]
         dv = v - p[c + 3 * j + 1]
         dr = r - p[c + 3 * j + 2]
-        hj = math.exp(-(du * du + dv * dv + dr * dr) * p[w + j])  # (7)
+        hj = vmath.exp(-(du * du + dv * dv + dr * dr) * p[w + j])  # (7)
         acc += hj * hj
     return vmath.sqrt(acc)
 
@@ -163,9 +163,9 @@ def rbf_norm_lattice(u, v, r, lat):
     wu = pu - js * lat[5]
     wv = pv - js * lat[6]
     wr = pr - js * lat[7]
-    A = math.exp(-(wu * wu + wv * wv + wr * wr) * inv_s2)
+    A = vmath.exp(-(wu * wu + wv * wv + wr * wr) * inv_s2)
     ws = (wu * lat[5] + wv * lat[6] + wr * lat[7]) * 2.0 * inv_s2
-    B = math.exp(ws)
+    B = vmath.exp(ws)
     # both walks run over all m − 1 ratios and add only the terms inside the lattice: a fixed
     # count known to the compiler (no early exit, no branch), so a loop over vehicles of this
     # can run in SIMD lanes; a term left out adds exactly 0.0, so the sum is the same

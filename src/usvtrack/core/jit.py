@@ -27,14 +27,16 @@ import hashlib
 import math
 import os
 import tempfile
+import types as types_
 from pathlib import Path
 
 import numba
+import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
-__all__ = ["kernel", "cache_dir", "source_hash", "all_finite", "store", "current_of",
-           "unflatten", "write_once", "PACKAGE_ROOT"]
+__all__ = ["kernel", "inlined", "cache_dir", "source_hash", "all_finite", "store", "current_of",
+           "unflatten", "load", "save", "n_numbers", "write_once", "PACKAGE_ROOT"]
 
 #: the ``usvtrack`` package directory
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
@@ -100,15 +102,82 @@ CACHE_DIR = _usable(cache_dir())
 numba.config.CACHE_DIR = str(CACHE_DIR)
 
 
+#: LLVM's limits, raised for every kernel of the process (docs/speed.md): the inliner's threshold
+#: (vmath's leaves are inlined by LLVM, so that no call is left in a loop over vehicles), the
+#: run-time checks the loop vectoriser may emit, and the unroller's threshold (it removes the
+#: RBF sums' inner loops). Without them a block's loops stay scalar.
+LLVM_OPTIONS = ("-inline-threshold=3000", "-vectorize-scev-check-threshold=2000",
+                "-runtime-memory-check-threshold=2000", "-vectorize-memory-check-threshold=2000",
+                "-unroll-threshold=2000")
+
+
+def _set_llvm_options() -> None:
+    import llvmlite.binding as llvm
+
+    for opt in LLVM_OPTIONS:
+        llvm.set_option("usvtrack", opt)
+
+
+_set_llvm_options()
+
+#: every kernel that is not a leaf (``@kernel(inline=True)``): id(dispatcher) -> dispatcher
+_KERNELS: dict[int, object] = {}
+#: the inlined twin of each kernel, made on demand (:func:`inlined`)
+_TWINS: dict[int, object] = {}
+
+
 def kernel(fn=None, *, inline: bool = False):
     """Compile ``fn`` as a cached nopython kernel (``@kernel``). ``@kernel(inline=True)``
-    also inlines it into every caller at numba's level, whatever its size: the branch-free
-    functions of :mod:`usvtrack.core.vmath`, so that a loop over them has no call left and
-    LLVM can vectorise it."""
+    marks a leaf: a small branch-free function of :mod:`usvtrack.core.vmath`, left to LLVM's
+    inliner (:data:`LLVM_OPTIONS`; numba inlining the leaves everywhere would cost minutes of
+    compile time); a leaf has no :func:`inlined` twin."""
     def wrap(f):
-        return njit(cache=True, error_model="numpy", inline="always" if inline else "never")(f)
+        d = njit(cache=True, error_model="numpy", inline="never")(f)
+        if not inline:
+            _KERNELS[id(d)] = d
+        return d
 
     return wrap if fn is None else wrap(fn)
+
+
+def inlined(d):
+    """The twin of kernel ``d`` that numba inlines into its callers (``inline="always"``):
+    the same Python function (the same equations, hence the same bits), whose calls to other
+    kernels, directly or through a module's attribute, go to their twins in turn. A loop over
+    a block of vehicles that calls twins has no call left but vmath's leaves, so that LLVM can
+    vectorise it (docs/speed.md). Twins are not cached on their own (numba's cache would not
+    tell them from their kernels); what calls them is. ``d`` itself if it is not a registered
+    kernel."""
+    if id(d) not in _KERNELS:
+        return d
+    twin = _TWINS.get(id(d))
+    if twin is None:
+        f = d.py_func
+        glob: dict = dict(f.__globals__)
+        cells = tuple(types_.CellType(_twin_of(c.cell_contents)) for c in f.__closure__ or ())
+        g = types_.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, cells or None)
+        g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
+        twin = _TWINS[id(d)] = njit(error_model="numpy", inline="always")(g)
+        for name, v in f.__globals__.items():
+            glob[name] = _twin_of(v)
+    return twin
+
+
+def _twin_of(v):
+    """``v`` with kernels swapped for their twins: a kernel, or a package module (a copy of it
+    whose kernels are twins); anything else as it is."""
+    if id(v) in _KERNELS:
+        return inlined(v)
+    if isinstance(v, types_.ModuleType) and v.__name__.startswith("usvtrack.") and any(
+            id(x) in _KERNELS for x in vars(v).values()):
+        m = types_.ModuleType(v.__name__)
+        for name, x in vars(v).items():
+            setattr(m, name, x)
+        for name, x in vars(v).items():
+            if id(x) in _KERNELS:
+                setattr(m, name, inlined(x))
+        return m
+    return v
 
 
 def all_finite(values):  # pragma: no cover - replaced by the overload in compiled code
@@ -170,27 +239,86 @@ def unflatten(proto, row, off):  # pragma: no cover - replaced by the overload i
     raise NotImplementedError("unflatten runs in compiled code only")
 
 
-def _rebuild(ty, expr: str, count: list[int]) -> str:
-    """Source of the expression that rebuilds a value of numba type ``ty``."""
+def _rebuild(ty, expr: str, count: list[int], read: str) -> str:
+    """Source of the expression that rebuilds a value of numba type ``ty``; ``read`` is the
+    expression of the ``j``-th number (a format string with the field ``{j}``)."""
     if isinstance(ty, types.BaseTuple):
-        return "(" + "".join(_rebuild(t, f"{expr}[{i}]", count) + ", "
+        return "(" + "".join(_rebuild(t, f"{expr}[{i}]", count, read) + ", "
                              for i, t in enumerate(ty.types)) + ")"
     if isinstance(ty, (types.Boolean, types.Integer, types.Float)):
-        j = count[0]
+        x = read.format(j=count[0])
         count[0] += 1
         if isinstance(ty, types.Boolean):
-            return f"(row[off + {j}] != 0.0)"
+            return f"({x} != 0.0)"
         if isinstance(ty, types.Integer):
-            return f"int(row[off + {j}])"
-        return f"row[off + {j}]"
+            return f"int({x})"
+        return x
     return expr  # an array (or anything else that is not a number): the prototype's own
+
+
+def _compiled(src: str):
+    ns: dict = {"np": np}
+    exec(src, ns)  # noqa: S102 - generated from the type alone, no user text
+    return ns["impl"]
 
 
 @overload(unflatten)
 def _unflatten(proto, row, off):
     count = [0]
-    body = _rebuild(proto, "proto", count)
-    src = f"def impl(proto, row, off):\n    return {body}, off + {count[0]}\n"
-    ns: dict = {}
-    exec(src, ns)  # noqa: S102 - generated from the type alone, no user text
-    return ns["impl"]
+    body = _rebuild(proto, "proto", count, "row[off + {j}]")
+    return _compiled(f"def impl(proto, row, off):\n    return {body}, off + {count[0]}\n")
+
+
+def load(proto, A, j, W):  # pragma: no cover - replaced by the overload in compiled code
+    """Vehicle ``j``'s value of ``proto``'s structure from the block array ``A``, a structure
+    of arrays: number ``q`` of vehicle ``j`` is ``A[q·W + j]``, ``W`` vehicles a row (both
+    unsigned). Arrays are ``proto``'s own. So a loop over vehicles reads each number of
+    consecutive vehicles from consecutive addresses, which LLVM turns into SIMD loads
+    (docs/speed.md)."""
+    raise NotImplementedError("load runs in compiled code only")
+
+
+@overload(load)
+def _load(proto, A, j, W):
+    body = _rebuild(proto, "proto", [0], "A[j + np.uint64({j}) * W]")
+    return _compiled(f"def impl(proto, A, j, W):\n    return {body}\n")
+
+
+def _numbers(ty, expr: str, out: list[str], arrays: bool = False) -> None:
+    """The expressions of the numbers of a value of type ``ty``, depth first; an array is
+    skipped if ``arrays`` (a prototype's own, as :func:`load` gives it), else refused."""
+    if isinstance(ty, types.BaseTuple):
+        for i, t in enumerate(ty.types):
+            _numbers(t, f"{expr}[{i}]", out, arrays)
+    elif isinstance(ty, (types.Boolean, types.Integer, types.Float)):
+        out.append(expr)
+    elif not arrays:
+        raise TypeError(f"a block's state holds numbers only, not {ty}")
+
+
+def save(A, j, W, value):  # pragma: no cover - replaced by the overload in compiled code
+    """Write the numbers of ``value`` (nested tuples of numbers) as vehicle ``j``'s in the
+    block array ``A`` (layout of :func:`load`, its inverse)."""
+    raise NotImplementedError("save runs in compiled code only")
+
+
+@overload(save)
+def _save(A, j, W, value):
+    out: list[str] = []
+    _numbers(value, "value", out)
+    body = "".join(f"    A[j + np.uint64({q}) * W] = {e}\n" for q, e in enumerate(out))
+    return _compiled(f"def impl(A, j, W, value):\n{body}    return None\n")
+
+
+def n_numbers(value):  # pragma: no cover - replaced by the overload in compiled code
+    """How many numbers ``value`` holds, arrays not counted: what :func:`save` writes and
+    :func:`load` reads (a constant of the compiled code)."""
+    raise NotImplementedError("n_numbers runs in compiled code only")
+
+
+@overload(n_numbers)
+def _n_numbers(value):
+    out: list[str] = []
+    _numbers(value, "value", out, arrays=True)
+    n = len(out)
+    return lambda value: n

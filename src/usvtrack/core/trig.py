@@ -10,8 +10,7 @@ fraction of its cost. Larger increments call ``math.cos``/``math.sin``.
 
 from __future__ import annotations
 
-import math
-
+from . import vmath
 from .jit import kernel
 
 __all__ = ["rotate"]
@@ -27,6 +26,6 @@ def rotate(c, s, d):
         cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0))
         sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
     else:
-        cd = math.cos(d)
-        sd = math.sin(d)
+        cd = vmath.cos(d)
+        sd = vmath.sin(d)
     return c * cd - s * sd, s * cd + c * sd

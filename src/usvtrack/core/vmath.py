@@ -40,7 +40,7 @@ from numba.extending import intrinsic
 
 from .jit import kernel
 
-__all__ = ["exp", "log", "cos_sin", "sin", "cos", "tan", "atan2", "sqrt", "TRIG_MAX"]
+__all__ = ["exp", "log", "cos_sin", "sin", "cos", "tan", "atan2", "sqrt", "hypot", "TRIG_MAX"]
 
 
 @intrinsic
@@ -94,6 +94,13 @@ _LOG2E = 1.4426950408889634
 _LN2_HI = 6.93147180369123816490e-01  # fdlibm ln2_hi: 32 bits, so k·LN2_HI is exact
 _LN2_LO = 1.90821492927058770002e-10
 _INV_FACT = tuple(1.0 / math.factorial(n) for n in range(14))
+
+
+@kernel(inline=True)
+def hypot(x, y):
+    """``sqrt(x² + y²)`` (within 1 ulp of libm's ``hypot``; it overflows for ``|x|, |y|``
+    beyond about 1e154, where libm's does not — far beyond any speed)."""
+    return sqrt(x * x + y * y)
 
 
 @kernel(inline=True)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Disturbance
 from ..core.jit import kernel
 from ..core.params import Params, param
@@ -40,7 +41,7 @@ class CurrentParams(Params):
 @kernel
 def _at(t, p):
     b = p[1] + p[2] * t
-    return 0.0, 0.0, 0.0, p[0] * math.cos(b), p[0] * math.sin(b)
+    return 0.0, 0.0, 0.0, p[0] * vmath.cos(b), p[0] * vmath.sin(b)
 
 
 @kernel

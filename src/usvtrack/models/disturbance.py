@@ -5,11 +5,11 @@ Sinusoid (73): ``τ_w = k_d [sin(ω t), cos(ω t), sin(ω t)]``, ω = 0.01 rad/s
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Disturbance
 from ..core.jit import kernel
 from ..core.params import Params, param
@@ -61,7 +61,7 @@ def sinusoid_stages(t, h, state, p):
     """(73) at ``t``, ``t + h/2`` and ``t + h``; the later stages' sines and cosines are those of
     ``ω t`` rotated by ``ω h/2`` and ``ω h`` (:func:`usvtrack.core.trig.rotate`)."""
     om = p[OMEGA]
-    ct, st = math.cos(om * t), math.sin(om * t)
+    ct, st = vmath.cos(om * t), vmath.sin(om * t)
     cm, sm = rotate(ct, st, 0.5 * h * om)
     ce, se = rotate(ct, st, h * om)
     return _sinusoid_cs(ct, st, p), _sinusoid_cs(cm, sm, p), _sinusoid_cs(ce, se, p)

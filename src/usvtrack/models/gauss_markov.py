@@ -70,7 +70,7 @@ def normal(seed, k, axis):
                                                  + np.uint64(axis)))
     u1 = (float(base >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
     u2 = (float(_splitmix(base) >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
-    return vmath.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+    return vmath.sqrt(-2.0 * vmath.log(u1)) * vmath.cos(2.0 * math.pi * u2)
 
 
 @kernel

@@ -61,7 +61,7 @@ def target_rhs(t, c, s, eta_d, p):
 def target_output(t, eta_d, p):
     """The reference point and its rates: ``(x_d, y_d, ψ_d, ẋ_d, ẏ_d, ψ̇_d)`` from (9)."""
     psi_d = eta_d[2]
-    xd_dot, yd_dot, R_d = target_rhs(t, math.cos(psi_d), math.sin(psi_d), eta_d, p)
+    xd_dot, yd_dot, R_d = target_rhs(t, vmath.cos(psi_d), vmath.sin(psi_d), eta_d, p)
     return eta_d[0], eta_d[1], psi_d, xd_dot, yd_dot, R_d
 
 
@@ -115,20 +115,20 @@ def los_errors(x_e, y_e, R_e, psi, u, v, psi_d, xd_dot, yd_dot, R_d):
     and cosines follow from (13), ``x_e = R_e cos ψ_r``, ``y_e = R_e sin ψ_r``, and the
     angle-difference formulas (a wrap by 2π changes neither).
     """
-    c = math.cos(psi)
-    s = math.sin(psi)
+    c = vmath.cos(psi)
+    s = vmath.sin(psi)
     xe_dot = xd_dot - (u * c - v * s)
     ye_dot = yd_dot - (u * s + v * c)
     if R_e > 0.0:
-        psi_r = math.atan2(y_e, x_e)  # equals (11) for x_e != 0
+        psi_r = vmath.atan2(y_e, x_e)  # equals (11) for x_e != 0
         psi_r_dot = (x_e * ye_dot - y_e * xe_dot) / (R_e * R_e)
         cos_r = x_e / R_e  # (13)
         sin_r = y_e / R_e
     else:
         psi_r = psi_d  # Remark 3
         psi_r_dot = R_d
-        cos_r = math.cos(psi_d)
-        sin_r = math.sin(psi_d)
+        cos_r = vmath.cos(psi_d)
+        sin_r = vmath.sin(psi_d)
     psi_e = wrap_angle(psi_r - psi)
     cos_e = cos_r * c + sin_r * s  # cos(ψ_r − ψ)
     sin_e = sin_r * c - cos_r * s  # sin(ψ_r − ψ)

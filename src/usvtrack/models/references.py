@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Reference
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
@@ -60,7 +61,7 @@ def tangent(xd, yd, xdd, ydd):
     """``(ψ_d, ψ̇_d)`` of the path tangent from the first and second derivatives (ψ̇_d = 0 at
     speed 0)."""
     v2 = xd * xd + yd * yd
-    psi = math.atan2(yd, xd)
+    psi = vmath.atan2(yd, xd)
     if v2 > 0.0:
         return psi, (xd * ydd - yd * xdd) / v2
     return psi, 0.0
@@ -106,10 +107,10 @@ class LineParams(Params):
 def line_output(t, eta_d, p):
     """``x_d = x0 + U t cos(heading)``, ``y_d = y0 + U t sin(heading)``, ``ψ_d = heading``
     (wrapped), ``ψ̇_d = 0``."""
-    c = math.cos(p[L_HEADING])
-    s = math.sin(p[L_HEADING])
+    c = vmath.cos(p[L_HEADING])
+    s = vmath.sin(p[L_HEADING])
     U = p[L_U]
-    return p[L_X0] + U * t * c, p[L_Y0] + U * t * s, math.atan2(s, c), U * c, U * s, 0.0
+    return p[L_X0] + U * t * c, p[L_Y0] + U * t * s, vmath.atan2(s, c), U * c, U * s, 0.0
 
 
 @kernel
@@ -171,11 +172,11 @@ def circle_output(t, eta_d, p):
     U = p[C_U]
     w = U / R
     th = p[C_PHASE0] + w * t
-    c = math.cos(th)
-    s = math.sin(th)
+    c = vmath.cos(th)
+    s = vmath.sin(th)
     xd = -U * s
     yd = U * c
-    return p[C_XC] + R * c, p[C_YC] + R * s, math.atan2(yd, xd), xd, yd, w
+    return p[C_XC] + R * c, p[C_YC] + R * s, vmath.atan2(yd, xd), xd, yd, w
 
 
 @kernel
@@ -226,16 +227,16 @@ class SinusoidParams(Params):
 def sinusoid_output(t, eta_d, p):
     """Along-track ``a = U t``, cross-track ``e = A sin(k U t)`` (``k = 2π/λ``), rotated by the
     base heading; the derivatives are analytic."""
-    c = math.cos(p[S_HEADING])
-    s = math.sin(p[S_HEADING])
+    c = vmath.cos(p[S_HEADING])
+    s = vmath.sin(p[S_HEADING])
     U = p[S_U]
     A = p[S_A]
     wt = TWO_PI / p[S_WAVELENGTH] * U  # angular frequency k U
     ph = wt * t
     a = U * t
-    e = A * math.sin(ph)
-    e_d = A * wt * math.cos(ph)
-    e_dd = -A * wt * wt * math.sin(ph)
+    e = A * vmath.sin(ph)
+    e_d = A * wt * vmath.cos(ph)
+    e_dd = -A * wt * wt * vmath.sin(ph)
     xd = U * c - e_d * s
     yd = U * s + e_d * c
     xdd = -e_dd * s
@@ -295,10 +296,10 @@ def lemniscate_output(t, eta_d, p):
     first and second derivatives (the speed never vanishes)."""
     a = p[G_A]
     w = TWO_PI / p[G_TP]
-    s1 = math.sin(w * t)
-    c1 = math.cos(w * t)
-    s2 = math.sin(2.0 * w * t)
-    c2 = math.cos(2.0 * w * t)
+    s1 = vmath.sin(w * t)
+    c1 = vmath.cos(w * t)
+    s2 = vmath.sin(2.0 * w * t)
+    c2 = vmath.cos(2.0 * w * t)
     xd = a * w * c1
     yd = a * w * c2
     xdd = -a * w * w * s1
@@ -473,11 +474,11 @@ def waypoints_output(t, eta_d, p):
         r = g[row + 4]
         w = g[row + 6]
         th = g[row + 5] + w * tau
-        c = math.cos(th)
-        s = math.sin(th)
+        c = vmath.cos(th)
+        s = vmath.sin(th)
         xd = -r * w * s
         yd = r * w * c
-        return g[row + 2] + r * c, g[row + 3] + r * s, math.atan2(yd, xd), xd, yd, w
+        return g[row + 2] + r * c, g[row + 3] + r * s, vmath.atan2(yd, xd), xd, yd, w
     return g[row + 2], g[row + 3], g[row + 4], 0.0, 0.0, 0.0
 
 

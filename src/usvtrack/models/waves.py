@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import vmath
 from ..core.component import Disturbance
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
@@ -82,7 +83,7 @@ def _forces(t, p):
     zeta = 0.0
     for i in range(n):
         j = 3 + 3 * i
-        zeta += arr[j] * math.cos(arr[j + 1] * t + arr[j + 2])
+        zeta += arr[j] * vmath.cos(arr[j + 1] * t + arr[j + 2])
     z2 = zeta * zeta
     return arr[0] * z2, arr[1] * z2, arr[2] * z2
 

@@ -46,18 +46,28 @@ def run_summary(config: Scenario) -> dict[str, Any]:
 
 #: samples per compiled call at most (about half a second here): the interpreter takes a Ctrl-C
 #: only between calls, so a long chunk is run in several
-MAX_CALL_SAMPLES = 2_000_000
+MAX_CALL_SAMPLES = 4_000_000
+
+#: samples in one call from which :func:`run_rows` takes the vectorised block by default: below,
+#: the block's first compilation for a combination of components (15-20 s, then cached) costs
+#: more than it saves
+BLOCK_MIN_SAMPLES = 200_000
 
 
-def run_rows(mod: Any, proto: tuple, P: np.ndarray, first: Scenario
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Layout]:
+def run_rows(mod: Any, proto: tuple, P: np.ndarray, first: Scenario, *,
+             block: bool | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, Layout]:
     """Run every row of ``P`` (:mod:`usvtrack.sim.flat`) through ``mod``'s compiled
-    :func:`~usvtrack.sim.loop.run_many`, in calls of at most :data:`MAX_CALL_SAMPLES` samples;
-    ``first`` gives what the rows share (horizon, Ts, components). Returns ``(info, last
-    signals, chatter accounts, layout)``, a row per case."""
+    :func:`~usvtrack.sim.loop.run_block`, the vectorised block, or (``block=False``) its
+    scalar reference :func:`~usvtrack.sim.loop.run_many`, case after case: the same bits
+    either way. ``None`` takes the block for :data:`BLOCK_MIN_SAMPLES` samples or more. Calls
+    hold at most :data:`MAX_CALL_SAMPLES` samples; ``first`` gives what the rows share
+    (horizon, Ts, components). Returns ``(info, last signals, chatter accounts, layout)``, a
+    row per case."""
     args = kernel_args(first)
     layout = Layout.of(first)
     n = P.shape[0]
+    if block is None:
+        block = n * (args.N + 1) >= BLOCK_MIN_SAMPLES
     P = np.ascontiguousarray(P, dtype=np.float64)
     info = np.zeros((n, N_INFO))
     last_sig = np.full((n, len(layout.signals)), np.nan)
@@ -65,16 +75,21 @@ def run_rows(mod: Any, proto: tuple, P: np.ndarray, first: Scenario
     step = max(1, MAX_CALL_SAMPLES // (args.N + 1))
     for a in range(0, n, step):
         b = min(n, a + step)
-        mod.run_many(proto, P[a:b], args.Ts, args.N, args.k_win, len(layout.columns),
-                     info[a:b], last_sig[a:b], chat[a:b])
+        if block:
+            mod.run_block(proto, P[a:b], args.Ts, args.N, args.k_win, info[a:b], last_sig[a:b],
+                          chat[a:b])
+        else:
+            mod.run_many(proto, P[a:b], args.Ts, args.N, args.k_win, len(layout.columns),
+                         info[a:b], last_sig[a:b], chat[a:b])
     return info, last_sig, chat, layout
 
 
-def run_summaries(configs: Sequence[Scenario]) -> list[dict[str, Any]]:
+def run_summaries(configs: Sequence[Scenario], vectorised: bool | None = None
+                  ) -> list[dict[str, Any]]:
     """The summaries of cases that share ``Ts`` and the horizon, each group of the same
     structure (:func:`usvtrack.sim.flat.scenario_group`) run as one compiled call: no Python
     between the cases of a group. The same summaries as :func:`run_summary` case by case, to
-    the bit."""
+    the bit. ``vectorised``: the ``block`` of :func:`run_rows`."""
     groups: dict[tuple, list[int]] = {}
     rows: list[tuple[tuple, list[float]]] = []
     for i, c in enumerate(configs):
@@ -85,16 +100,18 @@ def run_summaries(configs: Sequence[Scenario]) -> list[dict[str, Any]]:
     for idx in groups.values():
         first = configs[idx[0]]
         P = np.array([rows[i][1] for i in idx], dtype=np.float64).reshape(len(idx), -1)
-        info, last_sig, chat, layout = run_rows(loop_module(first), rows[idx[0]][0], P, first)
+        info, last_sig, chat, layout = run_rows(loop_module(first), rows[idx[0]][0], P, first,
+                                                block=vectorised)
         for j, i in enumerate(idx):
             out[i] = summary_from_kernel(configs[i], info[j], last_sig[j], layout, chat[j])
     return out
 
 
-def _run_chunk(configs: list[Scenario], keep: bool, log_every: int | None) -> list[Any]:
+def _run_chunk(configs: list[Scenario], keep: bool, log_every: int | None,
+               vectorised: bool | None = None) -> list[Any]:
     if keep:
         return [simulate(c, log_every=log_every) for c in configs]
-    return run_summaries(configs)
+    return run_summaries(configs, vectorised)
 
 
 def _check_structure(first: Scenario, c: Scenario, i: int) -> None:
@@ -107,7 +124,8 @@ def _check_structure(first: Scenario, c: Scenario, i: int) -> None:
 
 def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
                keep_timeseries: bool = False, log_every: int | None = None,
-               chunk_size: int | None = None) -> Iterator[Any]:
+               chunk_size: int | None = None, vectorised: bool | None = None
+               ) -> Iterator[Any]:
     """Run cases and yield their summaries (or Results) in input order, as they complete.
 
     Parameters
@@ -122,6 +140,9 @@ def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
         Record thinning for kept time series.
     chunk_size : int, optional
         Cases per task (default 16).
+    vectorised : bool, optional
+        Summaries from the vectorised block (``True``) or case after case (``False``): the
+        same bits. Default: the block for chunks of ``BLOCK_MIN_SAMPLES`` samples or more.
     """
     workers = workers or os.cpu_count() or 1
     if workers < 1:
@@ -148,24 +169,26 @@ def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
 
     if workers == 1:
         for chunk in chunks():
-            yield from _run_chunk(chunk, keep_timeseries, log_every)
+            yield from _run_chunk(chunk, keep_timeseries, log_every, vectorised)
         return
     with process_pool(workers) as pool:
         pending = []
         source = chunks()
         for chunk in islice(source, 2 * workers):  # keep every worker busy, a little ahead
-            pending.append(pool.submit(_run_chunk, chunk, keep_timeseries, log_every))
+            pending.append(pool.submit(_run_chunk, chunk, keep_timeseries, log_every, vectorised))
         while pending:
             done = pending.pop(0).result()
             nxt = next(source, None)
             if nxt is not None:
-                pending.append(pool.submit(_run_chunk, nxt, keep_timeseries, log_every))
+                pending.append(pool.submit(_run_chunk, nxt, keep_timeseries, log_every,
+                                           vectorised))
             yield from done
 
 
 def simulate_batch(configs: Sequence[Scenario] | Iterable[Scenario], workers: int | None = None,
                    *, keep_timeseries: bool = False, log_every: int | None = None,
-                   chunk_size: int | None = None) -> list[Any]:
+                   chunk_size: int | None = None, vectorised: bool | None = None
+                   ) -> list[Any]:
     """Run many scenarios that share a structure (same ``Ts`` and horizon).
 
     Any parameters, initial states, disturbances and quantizer settings may differ per case.
@@ -186,5 +209,5 @@ def simulate_batch(configs: Sequence[Scenario] | Iterable[Scenario], workers: in
     ['ok', 'ok', 'ok']
     """
     return list(iter_batch(configs, workers, keep_timeseries=keep_timeseries,
-                           log_every=log_every, chunk_size=chunk_size))
+                           log_every=log_every, chunk_size=chunk_size, vectorised=vectorised))
 

@@ -25,7 +25,17 @@ from usvtrack.control.funnel import B_INF, performance_bound
 from usvtrack.control.paper import paper_init, paper_step
 from usvtrack.control.quantizer import quantizer_init, quantizer_step
 from usvtrack.core import vmath
-from usvtrack.core.jit import all_finite, current_of, kernel, store, unflatten
+from usvtrack.core.jit import (
+    all_finite,
+    current_of,
+    inlined,
+    kernel,
+    load,
+    n_numbers,
+    save,
+    store,
+    unflatten,
+)
 from usvtrack.core.status import (
     D_BOUND,
     D_COMMAND,
@@ -135,8 +145,8 @@ def rk4_step(t, h, xs, tau, w, pv, pr):
     by the stage increment (:func:`usvtrack.core.trig.rotate`), exact to rounding.
     """
     w1, wm, we = w
-    c1, s1 = math.cos(xs[2]), math.sin(xs[2])
-    cd, sd = math.cos(xs[8]), math.sin(xs[8])
+    c1, s1 = vmath.cos(xs[2]), vmath.sin(xs[2])
+    cd, sd = vmath.cos(xs[8]), vmath.sin(xs[8])
     k1 = _stage(t, xs, c1, s1, cd, sd, tau, w1, pv, pr)
     c, s = rotate(c1, s1, 0.5 * h * k1[2])
     c_d, s_d = rotate(cd, sd, 0.5 * h * k1[8])
@@ -217,162 +227,174 @@ def _state_trouble(xs, cs_next, bound):
     return D_NONE
 
 
+# ------------------------------------------------------------------------------------------------
+# a sample in phases: the single run (run_loop) and the block of vehicles (run_block) call the
+# same kernels in the same order on the same values, hence the same bits
+# ------------------------------------------------------------------------------------------------
 @kernel
-def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_every, k_win,
-             bound, stop_at_bound, rec, last_sig, info, chat):
-    """The closed loop over samples 0 … N. Fills ``rec`` (rows of the layout's columns, every
-    ``log_every``-th sample), ``last_sig[0]`` (the signals at the last sample reached),
-    ``info`` (layout ``I_*``) and ``chat`` (the chatter accounts, ``[channel, window,
-    field]``); returns the number of rows."""
+def _start(eta_nu0, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf):
+    """A case at t = 0: ``(xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts)`` — the
+    integrated state, the controller's state and the status of its start, the components'
+    states."""
     xs = initial_state(eta_nu0, pr)
-    ds = disturbance_init(pd)
-    acs = actuator_init(pa)
-    qs_u = quantizer_u_init(pqu)
-    qs_r = quantizer_r_init(pqr)
-    ls = link_init(pl)
-    ts = thruster_init(pt)
     ref, eta_nu, track = _measure(0.0, xs, pr, pf)
     status, detail, cs = controller_init(0.0, eta_nu, ref, track, pm, pc)
-    Qu_prev = 0.0
-    Qr_prev = 0.0
-    max_rn = 0.0
-    sumsq = 0.0
-    nwin = 0
-    trans_u = 0
-    trans_r = 0
-    rows = 0
-    samples = 0
-    final_re = math.nan
-    effort_u = 0.0
-    effort_r = 0.0
-    sat_u = 0
-    sat_r = 0
-    t_end = 0.0
-    R_n_prev = 0.0
-    tu_prev = 0.0
-    tr_prev = 0.0
-    iae = 0.0
-    itae = 0.0
-    tv_u = 0.0
-    tv_r = 0.0
-    X_prev = 0.0
-    N_prev = 0.0
-    last_out = -1.0
-    streak = 0  # consecutive samples with a force limited, up to the previous one
-    sat_need = max(1, int(round(SAT_WINDOW / Ts)))
-    for k in range(N + 1):
-        t = k * Ts
-        t_end = t
-        ref, eta_nu, track = _measure(t, xs, pr, pf)
-        R_e = track[2]
-        b1 = track[3]
-        R_n = R_e / b1  # (16)
-        st, det, tau_u, tau_r, sig, cs_next = controller_step(t, Ts, eta_nu, ref, track, cs, pm,
-                                                              pc)
-        if R_n > max_rn:
-            max_rn = R_n
-        if st == OK and stop_at_bound and not R_n < 1.0:
-            st = PP_VIOLATED
-            det = D_RN
-        if st == PP_VIOLATED and _blown_up(R_n, R_n_prev, eta_nu, ref):
-            st = DIVERGED  # the crossing is the consequence of a blow-up
-            det = D_JUMP
-        elif st == PP_VIOLATED and streak >= sat_need:
-            st = INFEASIBLE  # the bound lost with the forces at their limits
-            det = D_SATURATED
-        if st != OK:
-            status = st
-            detail = det
-            break
-        if not (math.isfinite(tau_u) and math.isfinite(tau_r)):
-            status = DIVERGED
-            detail = D_TAU
-            break
-        if k > 0:  # chatter accounts of the commands (docs/metrics.md)
-            wi = (k * N_WINDOWS) // (N + 1)
-            for c in range(2):
-                cur = tau_u if c == 0 else tau_r
-                prev = tu_prev if c == 0 else tr_prev
-                a = abs(cur)
-                chat[c, wi, 0] += 1.0
-                chat[c, wi, 3] += a
-                if a > chat[c, wi, 4]:
-                    chat[c, wi, 4] = a
-                if cur * prev < 0.0:
-                    chat[c, wi, 1] += 1.0
-                    chat[c, wi, 2] += 0.5 * abs(cur - prev)
-        tu_prev = tau_u
-        tr_prev = tau_r
-        R_n_prev = R_n
-        tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
-        if abs(tu) > bound or abs(tr) > bound:  # the command, after the actuator's limits
-            status = DIVERGED
-            detail = D_COMMAND
-            if streak >= sat_need and R_n >= RN_NEAR:  # run away near the bound, saturated
-                status = INFEASIBLE
-                detail = D_SATURATED
-            break
-        Qu, Qr, qs_u, qs_r, du, dr = _send(tu, tr, qs_u, qs_r, Qu_prev, Qr_prev, pqu, pqr)
-        trans_u += du
-        trans_r += dr
-        Qu_prev = Qu
-        Qr_prev = Qr
-        ts_k = ts
-        tau, tsu, tsr, lsig, tsig, ls, ts = _deliver(k, Ts, Qu, Qr, du + dr > 0, ls, ts, pl, pt)
-        sat_u += su or tsu
-        sat_r += sr or tsr
-        streak = streak + 1 if su or tsu or sr or tsr else 0
-        if k > 0:  # total variation of the applied forces (docs/metrics.md)
-            tv_u += abs(tau[0] - X_prev)
-            tv_r += abs(tau[2] - N_prev)
-        X_prev = tau[0]
-        N_prev = tau[2]
-        if not R_e < pf[B_INF]:  # outside the final bound: not settled yet
-            last_out = t
-        if k >= k_win:
-            sumsq += R_e * R_e
-            nwin += 1
-        samples = k + 1
-        final_re = R_e
-        if k < N:  # the applied forces are held over [t_k, t_k + Ts]
-            effort_u += tau[0] * tau[0] * Ts
-            effort_r += tau[2] * tau[2] * Ts
-            iae += R_e * Ts  # left Riemann sums over the samples (docs/metrics.md)
-            itae += t * R_e * Ts
-        w = disturbance_stages(t, Ts, ds, pd)
-        if k % log_every == 0:
-            rec[rows, 0] = t
-            o = store(rec, rows, 1, eta_nu)
-            o = store(rec, rows, o, (ref[0], ref[1], ref[2]))
-            o = store(rec, rows, o, (R_e, R_n, b1))
-            o = store(rec, rows, o, sig)
-            o = store(rec, rows, o, (tau_u, tau_r))
-            o = store(rec, rows, o, cs)
-            o = store(rec, rows, o, (Qu, Qr))
-            o = store(rec, rows, o, w[0])
-            o = store(rec, rows, o, ds)
-            o = store(rec, rows, o, lsig)
-            o = store(rec, rows, o, tsig)
-            store(rec, rows, o, ts_k)
-            rows += 1
-        if k == N:
-            break
-        xs = rk4_step(t, Ts, xs, tau, w, pv, pr)
-        ds = disturbance_update(t, Ts, ds, pd)
-        det = _state_trouble(xs, cs_next, bound)
-        if det != D_NONE:
-            status = DIVERGED
-            detail = det
-            t_end = t + Ts
-            break
-        cs = cs_next
-    o = store(last_sig, 0, 0, (R_e, R_n, b1))
-    o = store(last_sig, 0, o, sig)
-    store(last_sig, 0, o, (tau_u, tau_r))
+    return (xs, cs, status, detail, disturbance_init(pd), actuator_init(pa),
+            quantizer_u_init(pqu), quantizer_r_init(pqr), link_init(pl), thruster_init(pt))
+
+
+@kernel
+def _books():
+    """The running accounts at t = 0, in three groups, one per phase that updates them:
+    ``judged = (max R_n, R_n of the previous sample, last τ_u, last τ_r)``,
+    ``sent = (transmissions u, r, last Q(τ_u), last Q(τ_r), samples saturated u, r, saturation
+    streak, total variation of X, of N, last X, last N)``, ``scores = (last time outside the
+    final bound, Σ R_e² in the window, samples in it, samples, final R_e, ∫X², ∫N², IAE,
+    ITAE)``."""
+    return ((0.0, 0.0, 0.0, 0.0), (0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0),
+            (-1.0, 0.0, 0, 0, math.nan, 0.0, 0.0, 0.0, 0.0))
+
+
+@kernel
+def _control(t, Ts, xs, cs, pr, pf, pm, pc):
+    """The controller's part of the sample at ``t``: ``(ref, eta_nu, track, status, detail,
+    τ_u, τ_r, signals, next controller state)``."""
+    ref, eta_nu, track = _measure(t, xs, pr, pf)
+    st, det, tau_u, tau_r, sig, cs_next = controller_step(t, Ts, eta_nu, ref, track, cs, pm, pc)
+    return ref, eta_nu, track, st, det, tau_u, tau_r, sig, cs_next
+
+
+@kernel
+def _chatter(k, N, tau_u, tau_r, tu_prev, tr_prev, chat, i):
+    """The chatter accounts of the commands at sample ``k > 0`` (docs/metrics.md), case
+    ``i``'s of ``chat``."""
+    wi = (k * N_WINDOWS) // (N + 1)
+    for c in range(2):
+        cur = tau_u if c == 0 else tau_r
+        prev = tu_prev if c == 0 else tr_prev
+        a = abs(cur)
+        chat[i, c, wi, 0] += 1.0
+        chat[i, c, wi, 3] += a
+        if a > chat[i, c, wi, 4]:
+            chat[i, c, wi, 4] = a
+        if cur * prev < 0.0:
+            chat[i, c, wi, 1] += 1.0
+            chat[i, c, wi, 2] += 0.5 * abs(cur - prev)
+
+
+@kernel
+def _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged, streak, sat_need,
+           stop_at_bound, chat, i):
+    """The controller's verdict on the sample: ``(status, detail, judged)``; a status other
+    than OK ends the run. A bound crossing is a blow-up (``D_JUMP``) or, with the forces at
+    their limits for ``sat_need`` samples, infeasible (``D_SATURATED``)."""
+    max_rn, R_n_prev, tu_prev, tr_prev = judged
+    R_n = track[2] / track[3]  # (16)
+    if R_n > max_rn:
+        max_rn = R_n
+    if st == OK and stop_at_bound and not R_n < 1.0:
+        st = PP_VIOLATED
+        det = D_RN
+    if st == PP_VIOLATED and _blown_up(R_n, R_n_prev, eta_nu, ref):
+        st = DIVERGED  # the crossing is the consequence of a blow-up
+        det = D_JUMP
+    elif st == PP_VIOLATED and streak >= sat_need:
+        st = INFEASIBLE  # the bound lost with the forces at their limits
+        det = D_SATURATED
+    if st == OK and not (math.isfinite(tau_u) and math.isfinite(tau_r)):
+        st = DIVERGED
+        det = D_TAU
+    if st != OK:
+        return st, det, (max_rn, R_n_prev, tu_prev, tr_prev)
+    if k > 0:
+        _chatter(k, N, tau_u, tau_r, tu_prev, tr_prev, chat, i)
+    return st, det, (max_rn, R_n, tau_u, tau_r)
+
+
+@kernel
+def _limit_verdict(tu, tr, bound, streak, sat_need, R_n):
+    """The command after the actuator's limits: beyond ``bound`` it ends the run, as
+    infeasible if it ran away near the bound with the forces saturated."""
+    if abs(tu) > bound or abs(tr) > bound:
+        if streak >= sat_need and R_n >= RN_NEAR:
+            return INFEASIBLE, D_SATURATED
+        return DIVERGED, D_COMMAND
+    return OK, D_NONE
+
+
+@kernel
+def _send(tau_u, tau_r, qs_u, qs_r, Qu_prev, Qr_prev, pqu, pqr):
+    """Both quantizers over one sample: ``(Q(τ_u), Q(τ_r), their states, and 1 for each
+    channel whose sent value changed — a transmission)``."""
+    Qu, qs_u = quantizer_u_step(tau_u, qs_u, pqu)
+    Qr, qs_r = quantizer_r_step(tau_r, qs_r, pqr)
+    return Qu, Qr, qs_u, qs_r, int(Qu != Qu_prev), int(Qr != Qr_prev)
+
+
+@kernel
+def _deliver(k, Ts, Qu, Qr, changed, ls, ts, pl, pt):
+    """The link and the thrusters over one sample: ``(tau, saturated_u, saturated_r, link
+    signals, thruster signals, ls, ts)`` with ``tau = (X, Y, N)`` the forces applied over it."""
+    Ru, Rr, lsig, ls = link_step(k, Qu, Qr, changed, ls, pl)
+    X, Y, N, su, sr, tsig, ts = thruster_step(Ts, Ru, Rr, ts, pt)
+    return (X, Y, N), su, sr, lsig, tsig, ls, ts
+
+
+@kernel
+def _transmit(k, Ts, tu, tr, su, sr, qs_u, qs_r, ls, ts, sent, pqu, pqr, pl, pt):
+    """Quantizers, link and thrusters over the sample, and their accounts: ``(tau, (Q(τ_u),
+    Q(τ_r)), link signals, thruster signals, qs_u, qs_r, ls, ts, sent)``."""
+    trans_u, trans_r, Qu_prev, Qr_prev, sat_u, sat_r, streak, tv_u, tv_r, X_prev, N_prev = sent
+    Qu, Qr, qs_u, qs_r, du, dr = _send(tu, tr, qs_u, qs_r, Qu_prev, Qr_prev, pqu, pqr)
+    tau, tsu, tsr, lsig, tsig, ls, ts = _deliver(k, Ts, Qu, Qr, du + dr > 0, ls, ts, pl, pt)
+    streak = streak + 1 if su or tsu or sr or tsr else 0
+    if k > 0:  # total variation of the applied forces (docs/metrics.md)
+        tv_u += abs(tau[0] - X_prev)
+        tv_r += abs(tau[2] - N_prev)
+    sent = (trans_u + du, trans_r + dr, Qu, Qr, sat_u + (su or tsu), sat_r + (sr or tsr), streak,
+            tv_u, tv_r, tau[0], tau[2])
+    return tau, (Qu, Qr), lsig, tsig, qs_u, qs_r, ls, ts, sent
+
+
+@kernel
+def _score(k, t, Ts, N, k_win, R_e, tau, scores, pf):
+    """The error and effort accounts of a completed sample (docs/metrics.md)."""
+    last_out, sumsq, nwin, _samples, _final, effort_u, effort_r, iae, itae = scores
+    if not R_e < pf[B_INF]:  # outside the final bound: not settled yet
+        last_out = t
+    if k >= k_win:
+        sumsq += R_e * R_e
+        nwin += 1
+    if k < N:  # the applied forces are held over [t_k, t_k + Ts]
+        effort_u += tau[0] * tau[0] * Ts
+        effort_r += tau[2] * tau[2] * Ts
+        iae += R_e * Ts  # left Riemann sums over the samples (docs/metrics.md)
+        itae += t * R_e * Ts
+    return last_out, sumsq, nwin, k + 1, R_e, effort_u, effort_r, iae, itae
+
+
+@kernel
+def _advance(t, Ts, xs, ds, tau, w, cs_next, pv, pr, pd, bound):
+    """The step to the next sample: ``(xs, ds, D_NONE or what went wrong)``."""
+    xs = rk4_step(t, Ts, xs, tau, w, pv, pr)
+    ds = disturbance_update(t, Ts, ds, pd)
+    return xs, ds, _state_trouble(xs, cs_next, bound)
+
+
+@kernel
+def _finish(status, detail, t_end, judged, sent, scores, track, sig, tau_u, tau_r, eta_nu, ref,
+            info, last_sig, row):
+    """The summary of a run that ended at the sample of ``track``, ``sig``, …: ``info``
+    (layout ``I_*``) and ``last_sig[row]`` (the signals at the last sample reached)."""
+    max_rn, R_n_prev, tu_prev, tr_prev = judged
+    trans_u, trans_r, _Qu, _Qr, sat_u, sat_r, streak, tv_u, tv_r, X_prev, N_prev = sent
+    last_out, sumsq, nwin, samples, final_re, effort_u, effort_r, iae, itae = scores
+    o = store(last_sig, row, 0, (track[2], track[2] / track[3], track[3]))
+    o = store(last_sig, row, o, sig)
+    store(last_sig, row, o, (tau_u, tau_r))
     info[I_STATUS] = status
     info[I_DETAIL] = detail
     info[I_SAMPLES] = samples
-    info[I_ROWS] = rows
     info[I_T_END] = t_end
     info[I_MAX_RN] = max_rn
     info[I_SUMSQ] = sumsq
@@ -397,6 +419,68 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
     info[I_APPLIED_R] = N_prev
     info[I_CMD_U] = tu_prev  # the last commands computed in full
     info[I_CMD_R] = tr_prev
+
+
+@kernel
+def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_every, k_win,
+             bound, stop_at_bound, rec, last_sig, info, chat):
+    """The closed loop over samples 0 … N. Fills ``rec`` (rows of the layout's columns, every
+    ``log_every``-th sample), ``last_sig[0]`` (the signals at the last sample reached),
+    ``info`` (layout ``I_*``) and ``chat`` (the chatter accounts, ``[channel, window,
+    field]``); returns the number of rows."""
+    xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts = _start(eta_nu0, pr, pd, pa, pqu, pqr,
+                                                                 pl, pt, pc, pm, pf)
+    judged, sent, scores = _books()
+    sat_need = max(1, int(round(SAT_WINDOW / Ts)))
+    chat4 = chat.reshape((1,) + chat.shape)
+    rows = 0
+    for k in range(N + 1):
+        t = k * Ts
+        t_end = t
+        ref, eta_nu, track, st, det, tau_u, tau_r, sig, cs_next = _control(t, Ts, xs, cs, pr, pf,
+                                                                           pm, pc)
+        st, det, judged = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged,
+                                 sent[6], sat_need, stop_at_bound, chat4, 0)
+        if st != OK:
+            status, detail = st, det
+            break
+        tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
+        st, det = _limit_verdict(tu, tr, bound, sent[6], sat_need, track[2] / track[3])
+        if st != OK:
+            status, detail = st, det
+            break
+        ts_k = ts
+        tau, Q, lsig, tsig, qs_u, qs_r, ls, ts, sent = _transmit(k, Ts, tu, tr, su, sr, qs_u,
+                                                                 qs_r, ls, ts, sent, pqu, pqr,
+                                                                 pl, pt)
+        scores = _score(k, t, Ts, N, k_win, track[2], tau, scores, pf)
+        w = disturbance_stages(t, Ts, ds, pd)
+        if k % log_every == 0:
+            rec[rows, 0] = t
+            o = store(rec, rows, 1, eta_nu)
+            o = store(rec, rows, o, (ref[0], ref[1], ref[2]))
+            o = store(rec, rows, o, (track[2], track[2] / track[3], track[3]))
+            o = store(rec, rows, o, sig)
+            o = store(rec, rows, o, (tau_u, tau_r))
+            o = store(rec, rows, o, cs)
+            o = store(rec, rows, o, Q)
+            o = store(rec, rows, o, w[0])
+            o = store(rec, rows, o, ds)
+            o = store(rec, rows, o, lsig)
+            o = store(rec, rows, o, tsig)
+            store(rec, rows, o, ts_k)
+            rows += 1
+        if k == N:
+            break
+        xs, ds, det = _advance(t, Ts, xs, ds, tau, w, cs_next, pv, pr, pd, bound)
+        if det != D_NONE:
+            status, detail = DIVERGED, det
+            t_end = t + Ts
+            break
+        cs = cs_next
+    _finish(status, detail, t_end, judged, sent, scores, track, sig, tau_u, tau_r, eta_nu, ref,
+            info, last_sig, 0)
+    info[I_ROWS] = rows
     return rows
 
 
@@ -406,12 +490,182 @@ def run_many(proto, P, Ts, N, k_win, n_columns, info, last_sig, chat):
     (:mod:`usvtrack.sim.flat`: ``eta_nu0, pv, … pf, bound, stop_at_bound``) rebuilt with the
     types of ``proto``, recording sample 0 only (summaries); case ``i`` fills ``info[i]``,
     ``last_sig[i]`` and ``chat[i]``. The same compiled :func:`run_loop` a single run calls,
-    on the same values: the same bits."""
+    on the same values: the same bits. The scalar reference of :func:`run_block`."""
     rec = np.empty((1, n_columns))
     for i in range(P.shape[0]):
         a, _ = unflatten(proto, P[i], 0)
         run_loop(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], Ts,
                  N, N + 1, k_win, a[12], a[13], rec, last_sig[i:i + 1], info[i], chat[i])
+
+
+#: slots of a block (:func:`run_block`): a constant of the compiled code, so that LLVM sees every
+#: address of a loop over the block as the slot plus a constant and can prove the slots'
+#: numbers disjoint (docs/speed.md)
+BLOCK = 16
+
+
+@kernel
+def _regions(proto, x0, r0, c0):
+    """Where each part of a slot's numbers starts, in rows of :data:`BLOCK` numbers, in the one
+    array of a block: the case's row, ``X`` = (xs, cs, ds), ``R`` = (component states,
+    accounts, status), ``C`` = the controller's outputs, ``S`` = (τ applied, stop, the
+    step's trouble), ``K`` = the sample index; and the rows in all."""
+    o_x = n_numbers(proto)
+    o_r = o_x + n_numbers(x0)
+    o_c = o_r + n_numbers(r0)
+    o_s = o_c + n_numbers(c0)
+    o_k = o_s + 5
+    return np.uint64(o_x), np.uint64(o_r), np.uint64(o_c), np.uint64(o_s), np.uint64(o_k), o_k + 1
+
+
+@kernel
+def _fill(j, i, P, proto, B, o_x, o_r, o_k, case):
+    """Slot ``j`` of the block ``B`` takes case ``i`` (row ``P[i]``) at t = 0."""
+    W = np.uint64(BLOCK)
+    for q in range(P.shape[1]):
+        B[np.uint64(j) + np.uint64(q) * W] = P[i, q]
+    a = load(proto, B, np.uint64(j), W)
+    xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts = _start(a[0], a[2], a[3], a[4], a[5],
+                                                                 a[6], a[7], a[8], a[9], a[10],
+                                                                 a[11])
+    save(B, np.uint64(j) + o_x * W, W, (xs, cs, ds))
+    save(B, np.uint64(j) + o_r * W, W, ((acs, qs_u, qs_r, ls, ts), _books(), (status, detail)))
+    B[np.uint64(j) + o_k * W] = 0.0
+    case[j] = i
+
+
+@kernel
+def _move(src, dst, B, rows):
+    """Slot ``src``'s numbers (rows ``0 … rows−1`` of the block ``B``) copied to slot
+    ``dst``."""
+    W = np.uint64(BLOCK)
+    for q in range(rows):
+        B[np.uint64(dst) + np.uint64(q) * W] = B[np.uint64(src) + np.uint64(q) * W]
+
+
+#: the twins numba inlines into run_block's SIMD loops (:func:`usvtrack.core.jit.inlined`)
+_control_lanes = inlined(_control)
+_stages_lanes = inlined(disturbance_stages)
+_advance_lanes = inlined(_advance)
+_regions_lanes = inlined(_regions)
+
+
+@kernel
+def _controllers(m, B, proto, x0, r0, c0, Ts):
+    """The controllers of slots ``0 … m−1`` of the block ``B``: a loop LLVM vectorises (the
+    regions' offsets are constants of the compiled code, from the prototypes' types)."""
+    W = np.uint64(BLOCK)
+    o_x, _o_r, o_c, _o_s, o_k, _rows = _regions_lanes(proto, x0, r0, c0)
+    for j in range(m):
+        a = load(proto, B, j, W)
+        xs, cs, _ds = load(x0, B, j + o_x * W, W)
+        t = B[j + o_k * W] * Ts
+        save(B, j + o_c * W, W, _control_lanes(t, Ts, xs, cs, a[2], a[11], a[10], a[9]))
+
+
+@kernel
+def _steps(m, B, proto, x0, r0, c0, Ts):
+    """The steps of slots ``0 … m−1`` of the block ``B`` to their next sample: a loop LLVM
+    vectorises (a slot whose run stopped computes a step that is never read)."""
+    W = np.uint64(BLOCK)
+    o_x, _o_r, o_c, o_s, o_k, _rows = _regions_lanes(proto, x0, r0, c0)
+    for j in range(m):
+        a = load(proto, B, j, W)
+        xs, cs, ds = load(x0, B, j + o_x * W, W)
+        cs_next = load(c0, B, j + o_c * W, W)[8]
+        tau, _stop = load(((0.0, 0.0, 0.0), 0), B, j + o_s * W, W)
+        t = B[j + o_k * W] * Ts
+        w = _stages_lanes(t, Ts, ds, a[3])
+        xs, ds, det = _advance_lanes(t, Ts, xs, ds, tau, w, cs_next, a[1], a[2], a[3], a[12])
+        save(B, j + o_x * W, W, (xs, cs_next, ds))
+        B[j + (o_s + np.uint64(4)) * W] = det
+
+
+@kernel
+def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
+    """What :func:`run_many` computes, with :data:`BLOCK` vehicles advanced together, sample by
+    sample, in three loops over the block: the controllers (``_control``); then the judgement,
+    the actuators, quantizers, link, thrusters and accounts, one vehicle after another; then
+    the steps (``_advance``). The first and the last loop hold no branch on the vehicle, so
+    LLVM runs them in SIMD lanes (docs/speed.md). A vehicle whose run ends leaves its slot to
+    the next case, so the block stays full; at the end the last vehicles close ranks.
+
+    A block is one array, a structure of arrays: number ``q`` of slot ``j`` at
+    ``q·BLOCK + j`` (:func:`usvtrack.core.jit.load`), in the regions of :func:`_regions`.
+    Every vehicle meets the kernels of :func:`run_loop` in its order on its values: the same
+    bits as a single run. ``info[i, I_ROWS]`` is 1 if sample 0 was completed (what
+    :func:`run_many`'s record of sample 0 gives), else 0."""
+    n = P.shape[0]
+    a, _ = unflatten(proto, P[0], 0)
+    xs, cs, st0, det0, ds, acs, qs_u, qs_r, ls, ts = _start(a[0], a[2], a[3], a[4], a[5], a[6],
+                                                            a[7], a[8], a[9], a[10], a[11])
+    x0 = (xs, cs, ds)
+    r0 = ((acs, qs_u, qs_r, ls, ts), _books(), (st0, det0))
+    c0 = _control(0.0, Ts, xs, cs, a[2], a[11], a[10], a[9])
+    o_x, o_r, o_c, o_s, o_k, rows = _regions(proto, x0, r0, c0)
+    W = np.uint64(BLOCK)
+    B = np.zeros(rows * BLOCK)
+    case = np.zeros(BLOCK, dtype=np.int64)
+    sat_need = max(1, int(round(SAT_WINDOW / Ts)))
+    n_act = min(n, BLOCK)
+    for j in range(n_act):
+        _fill(j, j, P, proto, B, o_x, o_r, o_k, case)
+    nxt = n_act
+    while n_act > 0:
+        m = np.uint64(min(n_act, BLOCK))  # = n_act; tells LLVM that j < BLOCK
+        _controllers(m, B, proto, x0, r0, c0, Ts)  # SIMD lanes
+        for j in range(m):  # judgement, actuator, channel, thrusters: one by one
+            a = load(proto, B, j, W)
+            (acs, qs_u, qs_r, ls, ts), (judged, sent, scores), (status, detail) = load(
+                r0, B, j + o_r * W, W)
+            ref, eta_nu, track, st, det, tau_u, tau_r, _sig, _cs = load(c0, B, j + o_c * W, W)
+            k = int(B[j + o_k * W])
+            st, det, judged = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged,
+                                     sent[6], sat_need, a[13], chat, case[j])
+            tau = (0.0, 0.0, 0.0)
+            if st == OK:
+                tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, a[4])
+                st, det = _limit_verdict(tu, tr, a[12], sent[6], sat_need, track[2] / track[3])
+                if st == OK:
+                    tau, _Q, _l, _t, qs_u, qs_r, ls, ts, sent = _transmit(
+                        k, Ts, tu, tr, su, sr, qs_u, qs_r, ls, ts, sent, a[5], a[6], a[7], a[8])
+                    scores = _score(k, k * Ts, Ts, N, k_win, track[2], tau, scores, a[11])
+            if st != OK:
+                status, detail = st, det
+            save(B, j + o_r * W, W, ((acs, qs_u, qs_r, ls, ts), (judged, sent, scores),
+                                     (status, detail)))
+            save(B, j + o_s * W, W, (tau, int(st != OK)))
+        _steps(m, B, proto, x0, r0, c0, Ts)  # SIMD lanes
+        j = n_act - 1
+        while j >= 0:  # runs that ended leave the block (from the last slot down)
+            b = np.uint64(j)
+            k = int(B[b + o_k * W])
+            stop = B[b + (o_s + np.uint64(3)) * W] != 0.0
+            det = int(B[b + (o_s + np.uint64(4)) * W])
+            trouble = not stop and k < N and det != D_NONE
+            if stop or trouble or k == N:
+                _c, (judged, sent, scores), (status, detail) = load(r0, B, b + o_r * W, W)
+                ref, eta_nu, track, _st, _det, tau_u, tau_r, sig, _cs = load(c0, B,
+                                                                             b + o_c * W, W)
+                t_end = k * Ts
+                if trouble:
+                    status, detail = DIVERGED, det
+                    t_end = k * Ts + Ts
+                i = case[j]
+                _finish(status, detail, t_end, judged, sent, scores, track, sig, tau_u, tau_r,
+                        eta_nu, ref, info[i], last_sig, i)
+                info[i, I_ROWS] = min(scores[3], 1)
+                if nxt < n:
+                    _fill(j, nxt, P, proto, B, o_x, o_r, o_k, case)
+                    nxt += 1
+                else:
+                    n_act -= 1
+                    if j < n_act:
+                        _move(n_act, j, B, rows)
+                        case[j] = case[n_act]
+            else:
+                B[b + o_k * W] = k + 1
+            j -= 1
 
 
 # ------------------------------------------------------------------------------------------------
@@ -429,7 +683,7 @@ def env_observe(t, xs, pr, pf):
     """At a sample: ``(ref, eta_nu, track, R_n, psi_e)`` — the reference output, the measured
     state, (10) and (15), the normalised error (16) and the line-of-sight heading error."""
     ref, eta_nu, track = _measure(t, xs, pr, pf)
-    psi_los = math.atan2(track[1], track[0])
+    psi_los = vmath.atan2(track[1], track[0])
     psi_e = psi_los - xs[2]
     psi_e = psi_e - 2.0 * math.pi * math.floor((psi_e + math.pi) / (2.0 * math.pi))
     return ref, eta_nu, track, track[2] / track[3], psi_e
@@ -441,7 +695,7 @@ def env_observation(t, xs, pr, pf):
     position error in the body axes, R_e, the line-of-sight heading error, ν, the reference's
     rates, b1 and R_n."""
     ref, eta_nu, track, R_n, psi_e = env_observe(t, xs, pr, pf)
-    c, s = math.cos(eta_nu[2]), math.sin(eta_nu[2])
+    c, s = vmath.cos(eta_nu[2]), vmath.sin(eta_nu[2])
     return (c * track[0] + s * track[1], -s * track[0] + c * track[1], track[2], psi_e,
             eta_nu[3], eta_nu[4], eta_nu[5], ref[3], ref[4], ref[5], track[3], R_n)
 
