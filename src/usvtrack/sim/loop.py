@@ -188,24 +188,6 @@ def _measure(t, xs, pr, pf):
 
 
 @kernel
-def _send(tau_u, tau_r, qs_u, qs_r, Qu_prev, Qr_prev, pqu, pqr):
-    """Both quantizers over one sample: ``(Q(τ_u), Q(τ_r), their states, and 1 for each
-    channel whose sent value changed — a transmission)``."""
-    Qu, qs_u = quantizer_u_step(tau_u, qs_u, pqu)
-    Qr, qs_r = quantizer_r_step(tau_r, qs_r, pqr)
-    return Qu, Qr, qs_u, qs_r, int(Qu != Qu_prev), int(Qr != Qr_prev)
-
-
-@kernel
-def _deliver(k, Ts, Qu, Qr, changed, ls, ts, pl, pt):
-    """The link and the thrusters over one sample: ``(tau, saturated_u, saturated_r, link
-    signals, thruster signals, ls, ts)`` with ``tau = (X, Y, N)`` the forces applied over it."""
-    Ru, Rr, lsig, ls = link_step(k, Qu, Qr, changed, ls, pl)
-    X, Y, N, su, sr, tsig, ts = thruster_step(Ts, Ru, Rr, ts, pt)
-    return (X, Y, N), su, sr, lsig, tsig, ls, ts
-
-
-@kernel
 def _blown_up(R_n, R_n_prev, eta_nu, ref):
     """A bound crossing caused by a blow-up of the state: R_n rose by more than ``JUMP_RN`` in
     one sample while the speed exceeded ``JUMP_SPEED_FACTOR`` times the reference's."""
