@@ -29,6 +29,7 @@ from ..core.params import ConfigError, Params, param
 from ..core.status import D_COMPONENT, D_NONE, D_RN, OK, PP_VIOLATED, SINGULAR
 from ..models.reference import los_errors, wrap_angle
 from . import funnel
+from .guidance import sideslip
 from .rbf import rbf_norm
 
 __all__ = ["PaperLaw", "RobustLaw", "PaperControllerParams", "RobustControllerParams",
@@ -214,7 +215,7 @@ def _virtual_controls(eta_nu, ref, track, pc):
         alpha_u = num / cos_e
     psi_y = psi_e
     if pc[CRAB] != 0.0:  # robust: aim the course, not the bow, at the target (sideslip beta)
-        beta = vmath.atan2(v, max(abs(u), 0.1))
+        beta = sideslip(u, v)
         psi_y = wrap_angle(psi_e - beta)
     alpha_r = pc[K3] * psi_y + psi_r_dot  # (45)
     return (OK, D_NONE, R_e, R_n, b1, R_t, Gamma_R, psi_r, psi_e, psi_r_dot, cos_e, sin_e,

@@ -120,20 +120,20 @@ def _set_llvm_options() -> None:
 
 _set_llvm_options()
 
-#: every kernel that is not a leaf (``@kernel(inline=True)``): id(dispatcher) -> dispatcher
+#: every kernel that is not a leaf (``@kernel(leaf=True)``): id(dispatcher) -> dispatcher
 _KERNELS: dict[int, object] = {}
 #: the inlined twin of each kernel, made on demand (:func:`inlined`)
 _TWINS: dict[int, object] = {}
 
 
-def kernel(fn=None, *, inline: bool = False):
-    """Compile ``fn`` as a cached nopython kernel (``@kernel``). ``@kernel(inline=True)``
+def kernel(fn=None, *, leaf: bool = False):
+    """Compile ``fn`` as a cached nopython kernel (``@kernel``). ``@kernel(leaf=True)``
     marks a leaf: a small branch-free function of :mod:`usvtrack.core.vmath`, left to LLVM's
     inliner (:data:`LLVM_OPTIONS`; numba inlining the leaves everywhere would cost minutes of
     compile time); a leaf has no :func:`inlined` twin."""
     def wrap(f):
         d = njit(cache=True, error_model="numpy", inline="never")(f)
-        if not inline:
+        if not leaf:
             _KERNELS[id(d)] = d
         return d
 
@@ -172,10 +172,7 @@ def _twin_of(v):
             id(x) in _KERNELS for x in vars(v).values()):
         m = types_.ModuleType(v.__name__)
         for name, x in vars(v).items():
-            setattr(m, name, x)
-        for name, x in vars(v).items():
-            if id(x) in _KERNELS:
-                setattr(m, name, inlined(x))
+            setattr(m, name, inlined(x) if id(x) in _KERNELS else x)
         return m
     return v
 

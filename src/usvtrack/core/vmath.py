@@ -80,7 +80,7 @@ def _sqrt(typingctx, x):
     return sig, codegen
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def sqrt(x):
     """``√x``, correctly rounded (IEEE 754), so the same bits as libm's ``sqrt``; NaN for
     ``x < 0``. ``math.sqrt`` compiles to libm's ``sqrt``, guarded for C's ``errno``; LLVM
@@ -96,20 +96,20 @@ _LN2_LO = 1.90821492927058770002e-10
 _INV_FACT = tuple(1.0 / math.factorial(n) for n in range(14))
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def hypot(x, y):
     """``sqrt(x² + y²)`` (within 1 ulp of libm's ``hypot``; it overflows for ``|x|, |y|``
     beyond about 1e154, where libm's does not — far beyond any speed)."""
     return sqrt(x * x + y * y)
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def _pow2(k):
     """``2^k`` for ``-1022 <= k <= 1023`` from its exponent bits."""
     return _f64((k + 1023) << 52)
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def exp(x):
     """``e^x``: ``x = k ln2 + r`` with ``|r| <= ln2/2``, ``e^r`` by a polynomial, times ``2^k``
     in two factors (so that subnormal results are rounded once and overflow gives inf)."""
@@ -139,7 +139,7 @@ _LG = (6.666666666666735130e-01, 3.999999999940941908e-01, 2.857142874366239149e
 _SQRT2_HALF_BITS = 0x3FE6A09E667F3BCD  # the bits of sqrt(2)/2
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def log(x):
     """``ln x``: ``x = 2^e m`` with ``sqrt(2)/2 <= m < sqrt(2)`` (from the bits; a subnormal
     ``x`` is scaled by 2^54 first), ``ln m = 2 atanh(f/(2+f))``, ``f = m − 1``, by fdlibm's
@@ -176,7 +176,7 @@ _C = (4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.480158728947672
       -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11)
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def cos_sin(x):
     """``(cos x, sin x)``: ``x = k π/2 + (y0 + y1)``, ``|y0| <= π/4`` (fdlibm's two-round
     reduction, always both rounds), fdlibm's kernels on ``y0`` with the tail ``y1``, the
@@ -210,19 +210,19 @@ def cos_sin(x):
     return (c if inside else math.nan), (s if inside else math.nan)
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def sin(x):
     """``sin x`` (see :func:`cos_sin`)."""
     return cos_sin(x)[1]
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def cos(x):
     """``cos x`` (see :func:`cos_sin`)."""
     return cos_sin(x)[0]
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def tan(x):
     """``tan x = sin x / cos x`` (see :func:`cos_sin`)."""
     c, s = cos_sin(x)
@@ -239,7 +239,7 @@ _ATAN_HALF = (4.63647609000806093515e-01, 2.26987774529616870924e-17)  # s_atan.
 _ATAN_ONE = (7.85398163397448278999e-01, 3.06161699786838301793e-17)  # atanhi/lo[1]: π/4
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def _atan_small(t):
     """``atan t`` for ``|t| <= 7/16``: ``t − t³ P(t²)`` (fdlibm's polynomial)."""
     z = t * t
@@ -249,7 +249,7 @@ def _atan_small(t):
     return t - t * (s1 + s2)
 
 
-@kernel(inline=True)
+@kernel(leaf=True)
 def atan2(y, x):
     """``atan2(y, x)`` in ``[−π, π]``, with IEEE's values at zeros and infinities.
 

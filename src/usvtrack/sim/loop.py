@@ -480,6 +480,10 @@ def run_many(proto, P, Ts, N, k_win, n_columns, info, last_sig, chat):
                  N, N + 1, k_win, a[12], a[13], rec, last_sig[i:i + 1], info[i], chat[i])
 
 
+#: a slot's region ``S`` of a block: the forces applied over the sample, 1 if the run stopped at
+#: it, and what the step found wrong (``D_NONE``)
+_S0 = ((0.0, 0.0, 0.0), 0, D_NONE)
+
 #: slots of a block (:func:`run_block`): a constant of the compiled code, so that LLVM sees every
 #: address of a loop over the block as the slot plus a constant and can prove the slots'
 #: numbers disjoint (docs/speed.md)
@@ -496,7 +500,7 @@ def _regions(proto, x0, r0, c0):
     o_r = o_x + n_numbers(x0)
     o_c = o_r + n_numbers(r0)
     o_s = o_c + n_numbers(c0)
-    o_k = o_s + 5
+    o_k = o_s + n_numbers(_S0)
     return np.uint64(o_x), np.uint64(o_r), np.uint64(o_c), np.uint64(o_s), np.uint64(o_k), o_k + 1
 
 
@@ -555,12 +559,12 @@ def _steps(m, B, proto, x0, r0, c0, Ts):
         a = load(proto, B, j, W)
         xs, cs, ds = load(x0, B, j + o_x * W, W)
         cs_next = load(c0, B, j + o_c * W, W)[8]
-        tau, _stop = load(((0.0, 0.0, 0.0), 0), B, j + o_s * W, W)
+        tau, _stop, _det = load(_S0, B, j + o_s * W, W)
         t = B[j + o_k * W] * Ts
         w = _stages_lanes(t, Ts, ds, a[3])
         xs, ds, det = _advance_lanes(t, Ts, xs, ds, tau, w, cs_next, a[1], a[2], a[3], a[12])
         save(B, j + o_x * W, W, (xs, cs_next, ds))
-        B[j + (o_s + np.uint64(4)) * W] = det
+        save(B, j + (o_s + np.uint64(n_numbers(_S0[:2]))) * W, W, det)  # S's last number
 
 
 @kernel
@@ -616,16 +620,15 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
                 status, detail = st, det
             save(B, j + o_r * W, W, ((acs, qs_u, qs_r, ls, ts), (judged, sent, scores),
                                      (status, detail)))
-            save(B, j + o_s * W, W, (tau, int(st != OK)))
+            save(B, j + o_s * W, W, (tau, int(st != OK), D_NONE))
         _steps(m, B, proto, x0, r0, c0, Ts)  # SIMD lanes
         j = n_act - 1
         while j >= 0:  # runs that ended leave the block (from the last slot down)
             b = np.uint64(j)
             k = int(B[b + o_k * W])
-            stop = B[b + (o_s + np.uint64(3)) * W] != 0.0
-            det = int(B[b + (o_s + np.uint64(4)) * W])
-            trouble = not stop and k < N and det != D_NONE
-            if stop or trouble or k == N:
+            _tau, stop, det = load(_S0, B, b + o_s * W, W)
+            trouble = stop == 0 and k < N and det != D_NONE
+            if stop != 0 or trouble or k == N:
                 _c, (judged, sent, scores), (status, detail) = load(r0, B, b + o_r * W, W)
                 ref, eta_nu, track, _st, _det, tau_u, tau_r, sig, _cs = load(c0, B,
                                                                              b + o_c * W, W)
@@ -714,36 +717,23 @@ def env_advance(k, n, state, tau_u, tau_r, Q_prev, pv, pr, pd, pa, pqu, pqr, pl,
     ``(k, state, status, detail, Q, transmissions, effort, saturated)`` at the sample reached;
     ``status`` is not OK as soon as the state diverges or (``stop_at_bound``) R_n reaches 1."""
     xs, ds, acs, qs_u, qs_r, ls, ts = state
-    Qu_prev, Qr_prev = Q_prev
-    trans_u = 0
-    trans_r = 0
+    zero = _books()[1]
+    sent = zero[:2] + Q_prev + zero[4:]  # the accounts of _transmit, counted from this call on
     effort_u = 0.0
     effort_r = 0.0
-    sat_u = 0
-    sat_r = 0
     status = OK
     detail = D_NONE
-    Qu = Qu_prev
-    Qr = Qr_prev
     end = min(k + n, N)
     while k < end:
         t = k * Ts
         tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
-        Qu, Qr, qs_u, qs_r, du, dr = _send(tu, tr, qs_u, qs_r, Qu_prev, Qr_prev, pqu, pqr)
-        trans_u += du
-        trans_r += dr
-        Qu_prev = Qu
-        Qr_prev = Qr
-        tau, tsu, tsr, _l, _t, ls, ts = _deliver(k, Ts, Qu, Qr, du + dr > 0, ls, ts, pl, pt)
-        sat_u += su or tsu
-        sat_r += sr or tsr
+        tau, _Q, _l, _t, qs_u, qs_r, ls, ts, sent = _transmit(k, Ts, tu, tr, su, sr, qs_u, qs_r,
+                                                              ls, ts, sent, pqu, pqr, pl, pt)
         effort_u += tau[0] * tau[0] * Ts
         effort_r += tau[2] * tau[2] * Ts
         w = disturbance_stages(t, Ts, ds, pd)
-        xs = rk4_step(t, Ts, xs, tau, w, pv, pr)
-        ds = disturbance_update(t, Ts, ds, pd)
+        xs, ds, det = _advance(t, Ts, xs, ds, tau, w, (0.0,), pv, pr, pd, bound)
         k += 1
-        det = _state_trouble(xs, (0.0,), bound)
         if det != D_NONE or abs(tu) > bound or abs(tr) > bound:
             status = DIVERGED
             detail = det if det != D_NONE else D_COMMAND
@@ -753,5 +743,5 @@ def env_advance(k, n, state, tau_u, tau_r, Q_prev, pv, pr, pd, pa, pqu, pqr, pl,
             status = PP_VIOLATED
             detail = D_RN
             break
-    return (k, (xs, ds, acs, qs_u, qs_r, ls, ts), status, detail, (Qu, Qr), (trans_u, trans_r),
-            (effort_u, effort_r), (sat_u, sat_r))
+    return (k, (xs, ds, acs, qs_u, qs_r, ls, ts), status, detail, (sent[2], sent[3]),
+            (sent[0], sent[1]), (effort_u, effort_r), (sent[4], sent[5]))
