@@ -47,7 +47,7 @@ import usvtrack.core.jit as J  # noqa: E402
 STRIDE = 64  # numbers per vehicle in the block array (the carried state needs 17)
 
 
-def _kernel(fn=None, *, inline: bool = False):
+def _kernel(fn=None, *, leaf: bool = False):
     def wrap(f):
         how = "never" if f.__module__ == "usvtrack.core.vmath" else "always"
         return njit(error_model="numpy", inline=how)(f)

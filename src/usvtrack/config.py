@@ -203,10 +203,13 @@ class Scenario:
     def component_name(self, attr: str) -> str | list[str]:
         """The name that selects the component of slot ``attr`` in TOML (the list of the parts'
         names for a combination of disturbances)."""
-        comp = self.component(attr)
-        if is_combination(comp):
-            return list(comp.part_names)
-        return _SLOT[attr].registry.name_of(comp)
+        memo = self.__dict__.setdefault("_component_names", {})  # frozen: looked up once each
+        if attr not in memo:
+            comp = self.component(attr)
+            memo[attr] = (list(comp.part_names) if is_combination(comp)
+                          else _SLOT[attr].registry.name_of(comp))
+        name = memo[attr]
+        return list(name) if isinstance(name, list) else name
 
     @property
     def controller_name(self) -> str:

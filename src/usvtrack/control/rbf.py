@@ -94,7 +94,9 @@ class RBFParams(Params):
 
     def kernel_params(self, lattice: bool = True) -> tuple[float, ...]:
         """Kernel layout: :attr:`lattice` (padded to ``10 + m − 1`` values), then the centres
-        row by row (``3m``), then ``1/(2σ_j²)`` (``m``). ``lattice=False`` forces the direct sum.
+        row by row (``3m``), then ``1/(2σ_j²)`` (``m``): ``9 + 5m`` values, and one more (0.0)
+        for a lattice, so that the tuple's length tells the compiled code which sum to run
+        (:func:`rbf_norm`). ``lattice=False`` forces the direct sum.
         """
         memo = self.__dict__.setdefault("_kernel_params", {})  # frozen: computed once each
         if lattice not in memo:
@@ -103,17 +105,26 @@ class RBFParams(Params):
             head = np.zeros(9 + m)
             head[: lat.size] = lat
             head[1] = m
+            pad = [0.0] if lat[0] != 0.0 else []
             memo[lattice] = tuple(float(x) for x in np.concatenate(
-                [head, self.centre_array.ravel(), self.inv_two_sigma2]))
+                [head, self.centre_array.ravel(), self.inv_two_sigma2, pad]))
         return memo[lattice]
 
 
 @kernel
 def _nodes(p):
     """The number of nodes m of the layout :meth:`RBFParams.kernel_params` (``9 + 5m``
-    values), from the tuple's length: a constant of the compiled code, not a value read at
-    run time, so that loops over the nodes have a fixed count."""
+    values, one more for a lattice), from the tuple's length: a constant of the compiled code,
+    not a value read at run time, so that loops over the nodes have a fixed count."""
     return (len(p) - 9) // 5
+
+
+@kernel
+def _is_lattice(p):
+    """Whether ``p`` has the lattice layout (``10 + 5m`` values), from the tuple's length: a
+    constant of the compiled code, so only one of the two sums is compiled. A loop over
+    vehicles in SIMD lanes would otherwise compute both, a run-time flag being a value."""
+    return (len(p) - 9) % 5 == 1
 
 
 @kernel
@@ -124,7 +135,7 @@ def rbf_norm(u, v, r, p):
     spaced on a line with one width and :func:`rbf_norm_lattice` computes the same sum with two
     exponentials instead of ``m``.
     """
-    if p[0] != 0.0:
+    if _is_lattice(p):
         return rbf_norm_lattice(u, v, r, p)
     m = _nodes(p)
     c = 9 + m  # offset of the centres

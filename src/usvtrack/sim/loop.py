@@ -232,8 +232,10 @@ def _books():
     ``sent = (transmissions u, r, last Q(τ_u), last Q(τ_r), samples saturated u, r, saturation
     streak, total variation of X, of N, last X, last N)``, ``scores = (last time outside the
     final bound, Σ R_e² in the window, samples in it, samples, final R_e, ∫X², ∫N², IAE,
-    ITAE)``."""
-    return ((0.0, 0.0, 0.0, 0.0), (0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0),
+    ITAE)``; ``judged``'s last member is the chatter window being counted (:func:`_chatter`),
+    none yet."""
+    return ((0.0, 0.0, 0.0, 0.0, (-1, 0, _NO_CHATTER, _NO_CHATTER)),
+            (0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0),
             (-1.0, 0.0, 0, 0, math.nan, 0.0, 0.0, 0.0, 0.0))
 
 
@@ -246,31 +248,61 @@ def _control(t, Ts, xs, cs, pr, pf, pm, pc):
     return ref, eta_nu, track, st, det, tau_u, tau_r, sig, cs_next
 
 
+#: one channel's chatter accounts over a window, none counted: (samples, sign changes,
+#: alternation, Σ|τ|, max |τ|), the fields of ``chat`` (usvtrack.sim.layout.N_CHATTER)
+_NO_CHATTER = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 @kernel
-def _chatter(k, N, tau_u, tau_r, tu_prev, tr_prev, chat, i):
-    """The chatter accounts of the commands at sample ``k > 0`` (docs/metrics.md), case
-    ``i``'s of ``chat``."""
-    wi = (k * N_WINDOWS) // (N + 1)
-    for c in range(2):
-        cur = tau_u if c == 0 else tau_r
-        prev = tu_prev if c == 0 else tr_prev
-        a = abs(cur)
-        chat[i, c, wi, 0] += 1.0
-        chat[i, c, wi, 3] += a
-        if a > chat[i, c, wi, 4]:
-            chat[i, c, wi, 4] = a
-        if cur * prev < 0.0:
-            chat[i, c, wi, 1] += 1.0
-            chat[i, c, wi, 2] += 0.5 * abs(cur - prev)
+def _count(cur, prev, acc):
+    """One channel's accounts ``acc`` (:data:`_NO_CHATTER`'s fields) after command ``cur``
+    that followed ``prev`` (docs/metrics.md)."""
+    samples, changes, alternation, sum_abs, max_abs = acc
+    a = abs(cur)
+    if cur * prev < 0.0:  # a change of sign
+        changes += 1.0
+        alternation += 0.5 * abs(cur - prev)
+    return samples + 1.0, changes, alternation, sum_abs + a, a if a > max_abs else max_abs
+
+
+@kernel
+def _chatter(k, N, tau_u, tau_r, tu_prev, tr_prev, win):
+    """The chatter accounts after the commands of sample ``k > 0``. ``win = (w, k_next,
+    acc_u, acc_r)``: the window being counted (w of :data:`N_WINDOWS`, −1 for none), the first
+    sample after it and its accounts per channel. Returns the accounts after and the window
+    that ``k`` completed, ``(w, acc_u, acc_r)`` (w = −1: none), for :func:`_flush`. Windows
+    are counted in a tuple and written once, so that no sample touches an array."""
+    w, k_next, acc_u, acc_r = win
+    done = (-1, acc_u, acc_r)
+    if k >= k_next:  # k opens a new window: the one before is complete
+        done = (w, acc_u, acc_r)
+        w = (k * N_WINDOWS) // (N + 1)  # sample k's window
+        k_next = ((w + 1) * (N + 1) + N_WINDOWS - 1) // N_WINDOWS  # min k of window w + 1
+        acc_u = _NO_CHATTER
+        acc_r = _NO_CHATTER
+    return (w, k_next, _count(tau_u, tu_prev, acc_u), _count(tau_r, tr_prev, acc_r)), done
+
+
+@kernel
+def _flush(chat, i, done):
+    """A completed window ``done = (w, acc_u, acc_r)`` (:func:`_chatter`) into case ``i``'s
+    chatter accounts ``chat[i, channel, w, field]``; nothing if ``w`` is −1."""
+    w, acc_u, acc_r = done
+    if w >= 0:
+        for f in range(len(acc_u)):
+            chat[i, 0, w, f] = acc_u[f]
+            chat[i, 1, w, f] = acc_r[f]
 
 
 @kernel
 def _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged, streak, sat_need,
-           stop_at_bound, chat, i):
-    """The controller's verdict on the sample: ``(status, detail, judged)``; a status other
-    than OK ends the run. A bound crossing is a blow-up (``D_JUMP``) or, with the forces at
-    their limits for ``sat_need`` samples, infeasible (``D_SATURATED``)."""
-    max_rn, R_n_prev, tu_prev, tr_prev = judged
+           stop_at_bound):
+    """The controller's verdict on the sample: ``(status, detail, judged, done)``, ``done``
+    the chatter window the sample completed (:func:`_chatter`); a status other than OK ends
+    the run. A bound crossing is a blow-up (``D_JUMP``) or, with the forces at their limits
+    for ``sat_need`` samples, infeasible (``D_SATURATED``)."""
+    max_rn, R_n_prev, tu_prev, tr_prev, win = judged
+    done = (-1, win[2], win[3])
     R_n = track[2] / track[3]  # (16)
     if R_n > max_rn:
         max_rn = R_n
@@ -287,10 +319,10 @@ def _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged, streak, sat_
         st = DIVERGED
         det = D_TAU
     if st != OK:
-        return st, det, (max_rn, R_n_prev, tu_prev, tr_prev)
+        return st, det, (max_rn, R_n_prev, tu_prev, tr_prev, win), done
     if k > 0:
-        _chatter(k, N, tau_u, tau_r, tu_prev, tr_prev, chat, i)
-    return st, det, (max_rn, R_n, tau_u, tau_r)
+        win, done = _chatter(k, N, tau_u, tau_r, tu_prev, tr_prev, win)
+    return st, det, (max_rn, R_n, tau_u, tau_r, win), done
 
 
 @kernel
@@ -365,10 +397,12 @@ def _advance(t, Ts, xs, ds, tau, w, cs_next, pv, pr, pd, bound):
 
 @kernel
 def _finish(status, detail, t_end, judged, sent, scores, track, sig, tau_u, tau_r, eta_nu, ref,
-            info, last_sig, row):
+            info, last_sig, chat, row):
     """The summary of a run that ended at the sample of ``track``, ``sig``, …: ``info``
-    (layout ``I_*``) and ``last_sig[row]`` (the signals at the last sample reached)."""
-    max_rn, R_n_prev, tu_prev, tr_prev = judged
+    (layout ``I_*``), ``last_sig[row]`` (the signals at the last sample reached) and the
+    chatter window still open into ``chat[row]``."""
+    max_rn, R_n_prev, tu_prev, tr_prev, win = judged
+    _flush(chat, row, (win[0], win[2], win[3]))
     trans_u, trans_r, _Qu, _Qr, sat_u, sat_r, streak, tv_u, tv_r, X_prev, N_prev = sent
     last_out, sumsq, nwin, samples, final_re, effort_u, effort_r, iae, itae = scores
     o = store(last_sig, row, 0, (track[2], track[2] / track[3], track[3]))
@@ -421,8 +455,10 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
         t_end = t
         ref, eta_nu, track, st, det, tau_u, tau_r, sig, cs_next = _control(t, Ts, xs, cs, pr, pf,
                                                                            pm, pc)
-        st, det, judged = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged,
-                                 sent[6], sat_need, stop_at_bound, chat4, 0)
+        st, det, judged, done = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged,
+                                       sent[6], sat_need, stop_at_bound)
+        if done[0] >= 0:
+            _flush(chat4, 0, done)
         if st != OK:
             status, detail = st, det
             break
@@ -461,7 +497,7 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
             break
         cs = cs_next
     _finish(status, detail, t_end, judged, sent, scores, track, sig, tau_u, tau_r, eta_nu, ref,
-            info, last_sig, 0)
+            info, last_sig, chat4, 0)
     info[I_ROWS] = rows
     return rows
 
@@ -505,7 +541,15 @@ def _regions(proto, x0, r0, c0):
 
 
 @kernel
-def _fill(j, i, P, proto, B, o_x, o_r, o_k, case):
+def _at_r(j, o_r, o_c):
+    """Where slot ``j``'s region ``R`` starts. ``R`` is read and written only one vehicle after
+    another (the middle of :func:`run_block`), so it is stored vehicle by vehicle (stride 1):
+    one slot's numbers in a few cache lines instead of one line each."""
+    return o_r * np.uint64(BLOCK) + np.uint64(j) * (o_c - o_r)
+
+
+@kernel
+def _fill(j, i, P, proto, B, o_x, o_r, o_c, o_k, case):
     """Slot ``j`` of the block ``B`` takes case ``i`` (row ``P[i]``) at t = 0."""
     W = np.uint64(BLOCK)
     for q in range(P.shape[1]):
@@ -515,18 +559,24 @@ def _fill(j, i, P, proto, B, o_x, o_r, o_k, case):
                                                                  a[6], a[7], a[8], a[9], a[10],
                                                                  a[11])
     save(B, np.uint64(j) + o_x * W, W, (xs, cs, ds))
-    save(B, np.uint64(j) + o_r * W, W, ((acs, qs_u, qs_r, ls, ts), _books(), (status, detail)))
+    save(B, _at_r(j, o_r, o_c), np.uint64(1), ((acs, qs_u, qs_r, ls, ts), _books(),
+                                               (status, detail)))
     B[np.uint64(j) + o_k * W] = 0.0
     case[j] = i
 
 
 @kernel
-def _move(src, dst, B, rows):
-    """Slot ``src``'s numbers (rows ``0 … rows−1`` of the block ``B``) copied to slot
-    ``dst``."""
+def _move(src, dst, B, rows, o_r, o_c):
+    """Slot ``src``'s numbers (rows ``0 … rows−1`` of the block ``B``, region ``R`` stored
+    vehicle by vehicle: :func:`_at_r`) copied to slot ``dst``."""
     W = np.uint64(BLOCK)
     for q in range(rows):
-        B[np.uint64(dst) + np.uint64(q) * W] = B[np.uint64(src) + np.uint64(q) * W]
+        if q < o_r or q >= o_c:
+            B[np.uint64(dst) + np.uint64(q) * W] = B[np.uint64(src) + np.uint64(q) * W]
+    a = _at_r(src, o_r, o_c)
+    b = _at_r(dst, o_r, o_c)
+    for q in range(o_c - o_r):
+        B[b + q] = B[a + q]
 
 
 #: the twins numba inlines into run_block's SIMD loops (:func:`usvtrack.core.jit.inlined`)
@@ -577,7 +627,9 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
     the next case, so the block stays full; at the end the last vehicles close ranks.
 
     A block is one array, a structure of arrays: number ``q`` of slot ``j`` at
-    ``q·BLOCK + j`` (:func:`usvtrack.core.jit.load`), in the regions of :func:`_regions`.
+    ``q·BLOCK + j`` (:func:`usvtrack.core.jit.load`), in the regions of :func:`_regions`,
+    except region ``R``, which only the middle loop touches, stored slot by slot
+    (:func:`_at_r`).
     Every vehicle meets the kernels of :func:`run_loop` in its order on its values: the same
     bits as a single run. ``info[i, I_ROWS]`` is 1 if sample 0 was completed (what
     :func:`run_many`'s record of sample 0 gives), else 0."""
@@ -590,12 +642,13 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
     c0 = _control(0.0, Ts, xs, cs, a[2], a[11], a[10], a[9])
     o_x, o_r, o_c, o_s, o_k, rows = _regions(proto, x0, r0, c0)
     W = np.uint64(BLOCK)
+    one = np.uint64(1)
     B = np.zeros(rows * BLOCK)
     case = np.zeros(BLOCK, dtype=np.int64)
     sat_need = max(1, int(round(SAT_WINDOW / Ts)))
     n_act = min(n, BLOCK)
     for j in range(n_act):
-        _fill(j, j, P, proto, B, o_x, o_r, o_k, case)
+        _fill(j, j, P, proto, B, o_x, o_r, o_c, o_k, case)
     nxt = n_act
     while n_act > 0:
         m = np.uint64(min(n_act, BLOCK))  # = n_act; tells LLVM that j < BLOCK
@@ -603,11 +656,13 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
         for j in range(m):  # judgement, actuator, channel, thrusters: one by one
             a = load(proto, B, j, W)
             (acs, qs_u, qs_r, ls, ts), (judged, sent, scores), (status, detail) = load(
-                r0, B, j + o_r * W, W)
+                r0, B, _at_r(j, o_r, o_c), one)
             ref, eta_nu, track, st, det, tau_u, tau_r, _sig, _cs = load(c0, B, j + o_c * W, W)
             k = int(B[j + o_k * W])
-            st, det, judged = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged,
-                                     sent[6], sat_need, a[13], chat, case[j])
+            st, det, judged, done = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref,
+                                           judged, sent[6], sat_need, a[13])
+            if done[0] >= 0:
+                _flush(chat, case[j], done)
             tau = (0.0, 0.0, 0.0)
             if st == OK:
                 tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, a[4])
@@ -618,8 +673,8 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
                     scores = _score(k, k * Ts, Ts, N, k_win, track[2], tau, scores, a[11])
             if st != OK:
                 status, detail = st, det
-            save(B, j + o_r * W, W, ((acs, qs_u, qs_r, ls, ts), (judged, sent, scores),
-                                     (status, detail)))
+            save(B, _at_r(j, o_r, o_c), one, ((acs, qs_u, qs_r, ls, ts),
+                                               (judged, sent, scores), (status, detail)))
             save(B, j + o_s * W, W, (tau, int(st != OK), D_NONE))
         _steps(m, B, proto, x0, r0, c0, Ts)  # SIMD lanes
         j = n_act - 1
@@ -629,7 +684,7 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
             _tau, stop, det = load(_S0, B, b + o_s * W, W)
             trouble = stop == 0 and k < N and det != D_NONE
             if stop != 0 or trouble or k == N:
-                _c, (judged, sent, scores), (status, detail) = load(r0, B, b + o_r * W, W)
+                _c, (judged, sent, scores), (status, detail) = load(r0, B, _at_r(b, o_r, o_c), one)
                 ref, eta_nu, track, _st, _det, tau_u, tau_r, sig, _cs = load(c0, B,
                                                                              b + o_c * W, W)
                 t_end = k * Ts
@@ -638,15 +693,15 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
                     t_end = k * Ts + Ts
                 i = case[j]
                 _finish(status, detail, t_end, judged, sent, scores, track, sig, tau_u, tau_r,
-                        eta_nu, ref, info[i], last_sig, i)
+                        eta_nu, ref, info[i], last_sig, chat, i)
                 info[i, I_ROWS] = min(scores[3], 1)
                 if nxt < n:
-                    _fill(j, nxt, P, proto, B, o_x, o_r, o_k, case)
+                    _fill(j, nxt, P, proto, B, o_x, o_r, o_c, o_k, case)
                     nxt += 1
                 else:
                     n_act -= 1
                     if j < n_act:
-                        _move(n_act, j, B, rows)
+                        _move(n_act, j, B, rows, o_r, o_c)
                         case[j] = case[n_act]
             else:
                 B[b + o_k * W] = k + 1

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..core.params import ConfigError, check_number
 from ..core.status import OK
-from ..sim.batch import run_rows
+from ..sim.batch import BLOCK_MIN_SAMPLES, run_rows
 from ..sim.compose import loop_module
 from ..sim.flat import scenario_group, scenario_row
 from ..sim.layout import I_STATUS
@@ -59,6 +59,9 @@ class ArrayCases:
         self.meta = {path: self._meta(path) for path in positions}
         #: set by a failed spot check: the rest of the study goes case by case
         self.disabled = False
+        #: the vectorised block for every chunk when the whole study holds enough samples to
+        #: pay for its compilation (a chunk alone rarely does: BLOCK_MIN_SAMPLES)
+        self.block = study.n_cases * (study.base.simulation.n_steps + 1) >= BLOCK_MIN_SAMPLES
 
     def _meta(self, path: str) -> dict[str, Any]:
         attr, key, _ = self.base._locate(path, 0.0)
@@ -116,7 +119,8 @@ class ArrayCases:
             self.disabled = True
             return None
         try:
-            info, last_sig, chat, layout = run_rows(self.module, self.proto, P, self.base)
+            info, last_sig, chat, layout = run_rows(self.module, self.proto, P, self.base,
+                                                    block=self.block)
         except Exception:  # a component that raises: its cases are recorded one by one
             return None
         wall = (time.perf_counter() - t0) / max(len(indices), 1)
