@@ -1,6 +1,6 @@
 """usvtrack benchmarks: speed and memory of single runs and batches, measured, never assumed.
 
-    python benchmarks/bench.py                 # full table (about 4 minutes on 2 cores)
+    python benchmarks/bench.py                 # full table (about 4.5 minutes on 2 cores)
     python benchmarks/bench.py --quick         # smaller batches and study
     python benchmarks/bench.py --save b.json   # keep the numbers
     python benchmarks/bench.py --baseline b.json   # add a column comparing with saved numbers
@@ -283,12 +283,16 @@ def main() -> int:
     res["single_best_seconds"] = {"value": single["best"], "unit": "s"}
     sizes = (1, 100, 1000) if args.quick else (1, 100, 10000)
     big = sizes[-1]
-    for n, mode in [*((n, "rows") for n in sizes), (big, "scalar"), (big, "per-case")]:
+    # the big batch three ways, twice, interleaved: the best of each (this machine is shared,
+    # and one run of a way can be 20 % slow for a minute, which a single run would report)
+    big_runs = [(big, "rows"), (big, "scalar"), (big, "per-case")] * (1 if args.quick else 2)
+    for n, mode in [*((n, "rows") for n in sizes[:-1]), *big_runs]:
         out = _child(["--child-batch", str(n), "--batch-T", str(args.batch_T)], mode, args)
         key = f"batch_{n}" + {"rows": "", "scalar": "_scalar", "per-case": "_per_case"}[mode]
-        res[key] = {"value": out["vehicle_steps"] / out["seconds"], "unit": "vehicle-steps/s",
-                    "detail": out}
+        value = out["vehicle_steps"] / out["seconds"]
         print(f"  batch {n} ({mode}): {out['seconds']:.2f} s", flush=True)
+        if key not in res or value > res[key]["value"]:
+            res[key] = {"value": value, "unit": "vehicle-steps/s", "detail": out}
     n_study = 10000 if args.quick else 100000
     for n, mode in ((n_study, "rows"), (min(n_study, 10000), "per-case")):
         out = _child(["--child-study", str(n), "--study-T", str(args.study_T)], mode, args)
@@ -308,7 +312,8 @@ def main() -> int:
         ("single 200 s run (200,000 steps, every sample logged), median", "single_seconds"),
         ("  the same, best of 11", "single_best_seconds"),
         ("single run speed (median)", "single_steps_per_s"),
-        *[(f"batch of {n:,} cases x {args.batch_T:g} s (vectorised block)", f"batch_{n}")
+        *[(f"batch of {n:,} cases x {args.batch_T:g} s (vectorised block)"
+           + (", best of 2" if n == big and not args.quick else ""), f"batch_{n}")
           for n in sizes],
         (f"  {big:,} cases, compiled rows case after case (vectorised=False)",
          f"batch_{big}_scalar"),

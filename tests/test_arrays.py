@@ -104,6 +104,21 @@ def test_study_rows_as_arrays_equal_the_rows_case_by_case():
     assert "ok" in statuses and statuses - {"ok"}, statuses
 
 
+def test_a_large_study_runs_through_the_block_with_the_same_rows(monkeypatch):
+    """A study that holds BLOCK_MIN_SAMPLES samples in all takes the vectorised block for
+    every chunk (here made large by lowering the threshold): the rows of the per-case path
+    still, early ends and mixed statuses included."""
+    import usvtrack.studies.arrays as arrays
+
+    monkeypatch.setattr(arrays, "BLOCK_MIN_SAMPLES", 0)
+    st, job = _study(MIXED.replace("seed = 7", "seed = 8"))  # not the cached study of above
+    assert ArrayCases.of(st).block
+    idx = list(range(st.n_cases))
+    fast = run_cases(*job, True, idx)
+    assert _rows_equal(fast, run_cases(*job, False, idx))
+    assert len({r["status"] for r in fast}) >= 2
+
+
 def test_a_drawn_value_out_of_range_is_recorded_as_the_per_case_path_records_it():
     """normal draws of disturbance.k_d (>= 0) fall below its range; those cases get the
     per-case row (status error, the field named), the others run as rows of the array. (A

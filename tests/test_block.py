@@ -170,3 +170,17 @@ def test_an_inlined_twin_computes_what_its_kernel_does():
     assert g["funnel"].transform is jit.inlined(paper.funnel.transform)
     assert jit.inlined(vmath.exp) is vmath.exp  # a leaf stays a call, for LLVM's inliner
     assert jit.inlined(len) is len
+
+
+@pytest.mark.slow  # a block of its own: 15-20 s to compile
+def test_block_gives_the_bits_of_case_after_case_with_the_rbf_direct_sum():
+    """A network of unequal widths is no lattice: its layout has 9 + 5m numbers, and the
+    block compiles the direct sum (8) alone (usvtrack.control.rbf._is_lattice)."""
+    cases = _cases("paper-I", 40, 3.0)
+    w = cases[0].rbf.widths
+    wide = tuple(x * (1.0 + 0.1 * j) for j, x in enumerate(w))
+    cases = [c.replace(rbf=c.rbf.replace(widths=wide)) for c in cases]
+    assert cases[0].rbf.lattice[0] == 0.0
+    assert len(cases[0].rbf.kernel_params()) == 9 + 5 * cases[0].rbf.m
+    (i1, s1, c1, _), (i2, s2, c2, _), _mod = _both(cases)
+    assert _same(i1, i2) and _same(s1, s2) and _same(c1, c2)

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import usvtrack
-from usvtrack.control.rbf import RBFParams, feature_norm, rbf_norm
+from usvtrack.control.rbf import RBFParams, _is_lattice, feature_norm, rbf_norm
 from usvtrack.models import vessel
 from usvtrack.models.disturbance import DisturbanceParams, sinusoid_stages
 from usvtrack.models.reference import (
@@ -141,6 +141,10 @@ def test_rbf_compiled_equals_reference(u, v, r):
     generic = rbf_norm(u, v, r, p.kernel_params(lattice=False))
     lattice = rbf_norm(u, v, r, p.kernel_params())
     assert p.lattice[0] == 1.0
+    # the form is in the layout's length, which the compiled code reads as a constant
+    assert len(p.kernel_params()) == 10 + 5 * p.m and _is_lattice(p.kernel_params())
+    assert len(p.kernel_params(lattice=False)) == 9 + 5 * p.m
+    assert not _is_lattice(p.kernel_params(lattice=False))
     assert math.isclose(generic, ref, rel_tol=1e-13, abs_tol=1e-300)
     assert math.isclose(lattice, ref, rel_tol=1e-12, abs_tol=1e-300)
     assert 0.0 < lattice <= math.sqrt(p.m)
