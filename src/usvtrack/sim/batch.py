@@ -48,9 +48,12 @@ def run_summary(config: Scenario) -> dict[str, Any]:
 #: only between calls, so a long chunk is run in several
 MAX_CALL_SAMPLES = 4_000_000
 
-#: samples in one call from which :func:`run_rows` takes the vectorised block by default: below,
-#: the block's first compilation for a combination of components (15-20 s, then cached) costs
-#: more than it saves
+#: samples in one call (or, for a study, in all its cases) from which :func:`run_rows` takes the
+#: vectorised block by default. A heuristic, not a break-even: the block's first compilation
+#: for a combination of components costs 15-20 s once per machine (then it is cached on disk),
+#: while it saves about half of the simulation time, 150 ns a sample. Below this (0.06 s of
+#: simulation: a test, a quick look) the compilation would be all the wait; above it the work is
+#: throughput work, and a combination is typically run again and again
 BLOCK_MIN_SAMPLES = 200_000
 
 
