@@ -176,3 +176,21 @@ def test_bad_parameters(kw, field):
 def test_nonfinite_samples_rejected():
     with pytest.raises(ValueError, match="finite"):
         quantize([1.0, float("nan")], 0.1, 0.1)
+
+
+@settings(max_examples=200, deadline=None)
+@given(deltas, tau_mins, st.integers(1, 400), st.floats(-6.0, 6.0))
+def test_the_search_from_the_level_held_finds_the_level_the_logarithms_find(delta, tau_min, k,
+                                                                             jump):
+    """``max{j : up_j < a}`` searched from the level held ``k`` (an input near its band) and
+    from the logarithms' estimate: the same level, for inputs from a few levels below to a few
+    above (``jump`` in levels of ratio (1+δ)/(1−δ)), and for the neighbours of each threshold."""
+    from usvtrack.control.quantizer import _rising_target, _tau_i, _up_of
+
+    rho = (1.0 + delta) / (1.0 - delta)
+    up = _up_of(k, _tau_i((k + 1) // 2, delta, tau_min), delta)
+    none = (-1, 0.0, -1, 0.0)
+    for a in (up * rho ** jump, up, math.nextafter(up, 0.0), math.nextafter(up, math.inf)):
+        if a > 0.0 and math.isfinite(a):
+            assert _rising_target(a, delta, tau_min, none, k)[0] == \
+                _rising_target(a, delta, tau_min, none, 0)[0]

@@ -94,16 +94,23 @@ def _up_c(k, c, delta, tau_min):
 
 
 @kernel
-def _rising_target(a, delta, tau_min, c):
-    """``max{j ≥ 0 : up_j < a}``: the level a rising input ends on; and the cache after."""
+def _rising_target(a, delta, tau_min, c, k):
+    """``max{j ≥ 0 : up_j < a}``: the level a rising input ends on; and the cache after.
+    ``k`` is where to start (0: an estimate from logarithms). The thresholds ``up_j`` increase
+    with j (neighbours differ by a factor 1 + δ or 1/(1 − δ), far more than their rounding for
+    any δ above about 1e-15), so the walk below finds the same j from any start; from the level
+    held, when the input is still near its band, it is shorter than the logarithms (an update
+    in a transient: 42.6 → 22 ns, docs/speed.md)."""
     if not a > tau_min:
         return 0, c
-    g = math.log((1.0 + delta) / (1.0 - delta))
-    i0 = int(math.floor(math.log(a / tau_min) / g)) + 1  # estimate: τ_i0 ≤ a < τ_(i0+1)
-    j = 2 * i0 - 1
+    j = k
     if j < 1:
-        j = 1
-    while True:  # exact correction of the estimate, upwards
+        g = math.log((1.0 + delta) / (1.0 - delta))
+        i0 = int(math.floor(math.log(a / tau_min) / g)) + 1  # estimate: τ_i0 ≤ a < τ_(i0+1)
+        j = 2 * i0 - 1
+        if j < 1:
+            j = 1
+    while True:  # exact correction of the start, upwards
         up, c = _up_c(j + 1, c, delta, tau_min)
         if not up < a:
             break
@@ -117,11 +124,13 @@ def _rising_target(a, delta, tau_min, c):
 
 
 @kernel
-def hlq_step(tau, k, s, delta, tau_min):
+def hlq_step(tau, k, s, delta, tau_min, lo=-1.0, hi=-1.0):
     """One HLQ update. Returns ``(Q, k, s, lo, hi, lo_closed)`` from input ``tau`` and memory
     ``(k, s)``: the output, the new memory and the band of ``|τ|`` over which level ``k`` holds,
     ``down_k < |τ| ≤ up_(k+1)`` (``[τ_min/(1+δ), up_2]`` for k = 1, ``|τ| ≤ τ_min`` for
-    k = 0)."""
+    k = 0). ``(lo, hi)``: the band held (:func:`quantizer_step`'s state); when ``|τ|`` is
+    within a level of it, the search for the new level starts from the level held (the same
+    result, sooner)."""
     a = abs(tau)
     sg = 1 if tau > 0.0 else (-1 if tau < 0.0 else 0)
     if k > 0 and sg != 0 and sg != s:
@@ -129,7 +138,9 @@ def hlq_step(tau, k, s, delta, tau_min):
     if k == 0 and sg != 0:
         s = sg
     c = (-1, 0.0, -1, 0.0)
-    j, c = _rising_target(a, delta, tau_min, c)
+    rho = (1.0 + delta) / (1.0 - delta)  # a level's ratio: thresholds two apart
+    near = lo / rho < a <= hi * rho
+    j, c = _rising_target(a, delta, tau_min, c, k if near else 0)
     if j > k:
         k = j  # rose past up_(k+1) … up_j
     elif k >= 2:
@@ -209,7 +220,7 @@ def quantizer_step(tau, qs, p):
     delta = p[Q_DELTA]
     tau_min = p[Q_TAU_MIN]
     if kind == KIND_HLQ:
-        q, k, s, lo, hi, closed = hlq_step(tau, k, s, delta, tau_min)
+        q, k, s, lo, hi, closed = hlq_step(tau, k, s, delta, tau_min, qs[QS_LO], qs[QS_HI])
     else:
         q, k = log_quantize(tau, delta, tau_min)
         s = sg if sg != 0 else s
