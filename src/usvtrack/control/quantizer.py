@@ -124,7 +124,7 @@ def _rising_target(a, delta, tau_min, c, k):
 
 
 @kernel
-def hlq_step(tau, k, s, delta, tau_min, lo=-1.0, hi=-1.0):
+def hlq_step(tau, k, s, delta, tau_min, lo, hi):
     """One HLQ update. Returns ``(Q, k, s, lo, hi, lo_closed)`` from input ``tau`` and memory
     ``(k, s)``: the output, the new memory and the band of ``|τ|`` over which level ``k`` holds,
     ``down_k < |τ| ≤ up_(k+1)`` (``[τ_min/(1+δ), up_2]`` for k = 1, ``|τ| ≤ τ_min`` for
