@@ -163,7 +163,7 @@ def test_a_failed_spot_check_sends_the_chunk_case_by_case():
     fast = ArrayCases.of(st)
     path = "disturbance.k_d"
     fast.positions[path] = [fast.positions[path][0] + 1]
-    assert fast.rows(list(range(SPOT_EVERY)), lambda k: None) is None
+    assert fast.rows(list(range(min(SPOT_EVERY, st.n_cases))), lambda k: None) is None
     assert fast.disabled and fast.rows([1, 2], lambda k: None) is None  # and stays off
 
 

@@ -269,35 +269,8 @@ values = [1.0, 2.0]
 """
 
 
-def _numpy_uniform_draws(study, k: int) -> list:
-    """Case ``k``'s draws as numpy's ``Generator.uniform``/``normal`` give them, entry after
-    entry from the case's own seed (the reference of the draws)."""
-    import math
-
-    import numpy as np
-
-    rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(k,)))
-    out = []
-    for v in study.vary:
-        a = v.arg
-        if v.is_grid:
-            out.append(v.grid()[k // study.replicates])
-        elif v.kind == "uniform":
-            out.append(float(rng.uniform(a[0], a[1])))
-        elif v.kind == "normal":
-            out.append(float(rng.normal(a[0], a[1])))
-        elif v.kind == "loguniform":
-            out.append(float(math.exp(rng.uniform(math.log(a[0]), math.log(a[1])))))
-        else:  # polar
-            lo, hi = a["distance"]
-            d = math.sqrt(rng.uniform(lo * lo, hi * hi)) if a["area"] else rng.uniform(lo, hi)
-            out.append((float(d), float(rng.uniform(*a["bearing"])),
-                        float(rng.uniform(*a["heading"]))))
-    return out
-
-
 @pytest.mark.parametrize("area", [False, True])
-def test_uniform_draws_taken_at_once_are_numpys_uniform_one_by_one(area):
+def test_uniform_draws_taken_at_once_are_numpys_uniform_one_by_one(area, numpy_draws):
     """Cases whose random entries draw only uniform numbers take them in one call; each value
     is the one ``Generator.uniform`` gives, drawn entry by entry from the case's own seed. A
     study with a normal entry draws entry by entry, with the same values."""
@@ -308,4 +281,4 @@ def test_uniform_draws_taken_at_once_are_numpys_uniform_one_by_one(area):
         study = loads_study(t)
         assert study._uniform_draws == at_once
         for k in range(study.n_cases):
-            assert study.draws(k) == _numpy_uniform_draws(study, k), k
+            assert study.draws(k) == numpy_draws(study, k), k

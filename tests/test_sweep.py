@@ -345,3 +345,17 @@ def test_store_killed_before_its_schema_resumes(tmp_path):
         open_store(out)
     res = run_study(p, out, workers=1, progress=False)
     assert res["remaining"] == 0 and len(table(out)) == 10
+
+
+def test_a_task_holds_a_tenth_of_a_second_of_samples_or_64_cases():
+    """Short cases go in tasks of 2**19 samples (2**19 // 501 = 1046 cases of 0.5 s at
+    Ts = 0.001), long ones 64 to a task; never fewer than 4 tasks per worker when the cases
+    allow, and never an empty task."""
+    from usvtrack.studies.sweep import CHUNK_SAMPLES, chunk_cases
+
+    assert CHUNK_SAMPLES == 2**19
+    assert chunk_cases(100_000, 2, 500) == 1046
+    assert chunk_cases(100_000, 2, 20_000) == 64
+    assert chunk_cases(100, 2, 500) == 12  # 8 tasks of 12 and one of 4
+    assert chunk_cases(3, 2, 500) == 1
+    assert chunk_cases(0, 2, 500) == 1

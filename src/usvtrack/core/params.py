@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+import numpy as np
+
 __all__ = ["ConfigError", "Params", "param", "show"]
 
 
@@ -118,6 +120,20 @@ def check_number(path: str, value: Any, m: dict[str, Any]) -> float | int:
     if hi is not None and (value > hi or (m["hi_open"] and value == hi)):
         _refuse(path, value, m)
     return value
+
+
+def in_range(values: np.ndarray, m: dict[str, Any]) -> np.ndarray:
+    """Which of the float ``values`` :func:`check_number` accepts for a float field of
+    metadata ``m`` (a boolean array); the bounds are the field's, read from ``m`` as there."""
+    ok = np.isfinite(values)
+    if m.get("allow_inf"):
+        ok |= values == math.inf
+    lo, hi = m["lo"], m["hi"]
+    if lo is not None:
+        ok &= (values > lo) if m["lo_open"] else (values >= lo)
+    if hi is not None:
+        ok &= (values < hi) if m["hi_open"] else (values <= hi)
+    return ok
 
 
 def _refuse(path: str, value: Any, m: dict[str, Any]) -> None:

@@ -28,27 +28,17 @@ CHATTER_GROWTH = 2.0
 def summarize(config: Any, *, status: str, message: str, t_end: float, samples: int,
               max_R_n: float, rms_R_e_last_50s: float | None, transmissions_u: int,
               transmissions_r: int, final_R_e: float | None, failure: dict | None,
-              effort_u: float = 0.0, effort_r: float = 0.0, saturated_samples_u: int = 0,
-              saturated_samples_r: int = 0, chatter: dict | None = None,
+              transmissions_per_s_u: float | None, transmissions_per_s_r: float | None,
+              effort_u: float = 0.0, effort_r: float = 0.0, saturated_s_u: float = 0.0,
+              saturated_s_r: float = 0.0, chatter: dict | None = None,
               warnings: list[str] | None = None, iae: float | None = None,
               itae: float | None = None, total_variation_u: float | None = None,
               total_variation_r: float | None = None, settling_time: float | None = None
               ) -> dict[str, Any]:
-    """The summary of a run; every figure is over every control sample, not the record.
-
-    ``rms_R_e_last_50s`` is the RMS of ``R_e`` over the samples of the last 50 s of the horizon
-    (``None`` if the run ended before that window began). Transmissions count the samples at
-    which a quantizer's output differs from the previous sample's; the rates divide by the
-    duration actually simulated, ``samples · Ts``. ``unquantized_per_s = 1/Ts`` is the rate of a
-    link that sends every sample. ``effort_u/_r`` are ``∫ Q(τ)² dt`` of the commands actually
-    applied (held over each sample); ``saturated_s_u/_r`` the time the actuator limits were active.
-    ``iae = Σ R_e(t_k) Ts`` and ``itae = Σ t_k R_e(t_k) Ts`` over the samples held (k < N);
-    ``total_variation_u/_r = Σ |F(t_k) − F(t_(k−1))|`` of the applied forces; ``settling_time``
-    the time from which R_e stayed below the final bound b_inf to the end (``None`` for a run
-    that ended early or was outside it at its last sample). All in ``docs/metrics.md``.
-    """
-    Ts = config.simulation.Ts
-    dur = samples * Ts
+    """The summary of a run, every key of :data:`SUMMARY_KEYS`: the run's numbers
+    (:func:`usvtrack.sim.result.kernel_numbers`, where each is defined), how it ended, and
+    the names of its components. ``unquantized_per_s = 1/Ts`` is the rate of a link that sends
+    every sample. All in ``docs/metrics.md``."""
     return {
         "scenario": config.name,
         "status": status,
@@ -60,9 +50,9 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
         "final_R_e": final_R_e,
         "transmissions_u": transmissions_u,
         "transmissions_r": transmissions_r,
-        "transmissions_per_s_u": transmissions_u / dur if dur > 0 else None,
-        "transmissions_per_s_r": transmissions_r / dur if dur > 0 else None,
-        "unquantized_per_s": 1.0 / Ts,
+        "transmissions_per_s_u": transmissions_per_s_u,
+        "transmissions_per_s_r": transmissions_per_s_r,
+        "unquantized_per_s": 1.0 / config.simulation.Ts,
         "effort_u": effort_u,
         "effort_r": effort_r,
         "iae": iae,
@@ -70,8 +60,8 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
         "total_variation_u": total_variation_u,
         "total_variation_r": total_variation_r,
         "settling_time": settling_time,
-        "saturated_s_u": saturated_samples_u * Ts,
-        "saturated_s_r": saturated_samples_r * Ts,
+        "saturated_s_u": saturated_s_u,
+        "saturated_s_r": saturated_s_r,
         "quantizer_u": config.component_name("quantizer_u"),
         "quantizer_r": config.component_name("quantizer_r"),
         "controller": config.controller_name,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,7 @@ from ..core.status import (
     D_SATURATED,
     D_STATE,
     D_TAU,
+    OK,
     Detail,
     Status,
 )
@@ -55,7 +57,7 @@ from .layout import (
 )
 from .metrics import chatter_summary, summarize
 
-__all__ = ["Result"]
+__all__ = ["Result", "kernel_numbers", "KERNEL_NUMBERS"]
 
 
 class Result:
@@ -167,41 +169,89 @@ class Result:
                                           encoding="utf-8")
 
 
-def summary_from_kernel(config: Any, info: np.ndarray, last_sig: np.ndarray,
-                        layout: Layout | None = None, chat: np.ndarray | None = None
-                        ) -> dict[str, Any]:
+#: the numbers of :func:`kernel_numbers` that a summary gives as None where they are NaN there
+OPTIONAL_NUMBERS = ("rms_R_e_last_50s", "final_R_e", "transmissions_per_s_u",
+                    "transmissions_per_s_r", "settling_time")
+#: the names of the numbers of :func:`kernel_numbers`
+KERNEL_NUMBERS = ("t_end", "max_R_n", "effort_u", "effort_r", "iae", "itae", "total_variation_u",
+                  "total_variation_r", "samples", "transmissions_u", "transmissions_r",
+                  "rms_R_e_last_50s", "transmissions_per_s_u", "transmissions_per_s_r",
+                  "final_R_e", "saturated_s_u", "saturated_s_r", "settling_time")
+
+
+def kernel_numbers(config: Any, info: np.ndarray) -> dict[str, np.ndarray]:
+    """The numbers of the summaries of runs of ``config``'s ``Ts`` and horizon from the kernel's
+    info rows ``info[run, I_*]``, column by column (NaN for a summary's None, see
+    :data:`OPTIONAL_NUMBERS`); every figure is over every control sample, not the record.
+
+    ``rms_R_e_last_50s`` is the RMS of ``R_e`` over the samples of the last 50 s of the horizon
+    (None if the run ended before that window began). Transmissions count the samples at which
+    a quantizer's output differs from the previous sample's; the rates divide by the duration
+    actually simulated, ``samples · Ts``. ``effort_u/_r`` are ``∫ Q(τ)² dt`` of the commands
+    actually applied (held over each sample); ``saturated_s_u/_r`` the time the actuator
+    limits were active. ``iae = Σ R_e(t_k) Ts`` and ``itae = Σ t_k R_e(t_k) Ts`` over the
+    samples held (k < N); ``total_variation_u/_r = Σ |F(t_k) − F(t_(k−1))|`` of the applied
+    forces; ``settling_time`` the time from which R_e stayed below the final bound b_inf to the
+    end (None for a run that ended early or was outside it at its last sample). Elementwise
+    IEEE arithmetic: a run's numbers do not depend on the runs beside it."""
+    Ts = config.simulation.Ts
+    col = {name: info[:, i] for name, i in (
+        ("t_end", I_T_END), ("max_R_n", I_MAX_RN), ("effort_u", I_EFFORT_U),
+        ("effort_r", I_EFFORT_R), ("iae", I_IAE), ("itae", I_ITAE),
+        ("total_variation_u", I_TV_U), ("total_variation_r", I_TV_R))}
+    for name, i in (("samples", I_SAMPLES), ("transmissions_u", I_TRANS_U),
+                    ("transmissions_r", I_TRANS_R)):
+        col[name] = info[:, i].astype(np.int64)
+    dur = col["samples"] * Ts
+    nwin = info[:, I_NWIN]
+    last_out, t_end = info[:, I_LAST_OUT], info[:, I_T_END]
+    completed = info[:, I_STATUS] == OK
+    with np.errstate(divide="ignore", invalid="ignore"):
+        col["rms_R_e_last_50s"] = np.where(nwin > 0, np.sqrt(info[:, I_SUMSQ] / nwin), np.nan)
+        for c in ("u", "r"):
+            col[f"transmissions_per_s_{c}"] = np.where(dur > 0, col[f"transmissions_{c}"] / dur,
+                                                       np.nan)
+    final = info[:, I_FINAL_RE]
+    col["final_R_e"] = np.where(np.isfinite(final), final, np.nan)
+    col["saturated_s_u"] = info[:, I_SAT_U].astype(np.int64) * Ts
+    col["saturated_s_r"] = info[:, I_SAT_R].astype(np.int64) * Ts
+    col["settling_time"] = np.where(completed & (last_out < t_end),  # R_e < b_inf since then
+                                    np.where(last_out < 0.0, 0.0, last_out + Ts), np.nan)
+    return {name: col[name] for name in KERNEL_NUMBERS}
+
+
+def numbers_of(cols: dict[str, np.ndarray], i: int) -> dict[str, Any]:
+    """Run ``i``'s numbers of :func:`kernel_numbers` as a summary holds them: Python numbers,
+    None for the NaN of an optional one."""
+    out = {name: c[i].item() for name, c in cols.items()}
+    for name in OPTIONAL_NUMBERS:
+        if out[name] != out[name]:
+            out[name] = None
+    return out
+
+
+def summary_from_kernel(config: Any, info: Sequence[float], last_sig: Sequence[float],
+                        layout: Layout | None = None, chat: np.ndarray | None = None,
+                        numbers: dict[str, Any] | None = None) -> dict[str, Any]:
     """The summary of a run from the kernel's info vector, the signals at its last sample and
-    the chatter accounts."""
+    the chatter accounts (``info`` and ``last_sig`` as arrays, or as lists: a batch's rows
+    ``.tolist()`` at once are read faster than numpy rows number by number). ``numbers``: the
+    run's :func:`numbers_of`, if the caller has them (computed for many runs at once)."""
     layout = layout or Layout.of(config)
+    if numbers is None:
+        numbers = numbers_of(kernel_numbers(config, np.asarray(info, dtype=np.float64)[None]), 0)
     chatter, warnings = ({}, []) if chat is None else chatter_summary(
         chat, config.simulation.Ts, config.simulation.n_steps)
     status = Status(int(info[I_STATUS])).label
     detail = int(info[I_DETAIL])
-    sig = dict(zip(layout.signals, (float(x) for x in last_sig), strict=True))
-    t_end = float(info[I_T_END])
-    samples = int(info[I_SAMPLES])
-    message = diagnose(status, detail, t_end, sig, config, samples, float(info[I_MAX_RN]), info)
-    nwin = int(info[I_NWIN])
-    rms = math.sqrt(info[I_SUMSQ] / nwin) if nwin else None
-    final = float(info[I_FINAL_RE])
-    return summarize(
-        config, status=status, message=message, t_end=t_end, samples=samples,
-        max_R_n=float(info[I_MAX_RN]), rms_R_e_last_50s=rms,
-        transmissions_u=int(info[I_TRANS_U]), transmissions_r=int(info[I_TRANS_R]),
-        final_R_e=final if math.isfinite(final) else None,
-        effort_u=float(info[I_EFFORT_U]), effort_r=float(info[I_EFFORT_R]),
-        saturated_samples_u=int(info[I_SAT_U]), saturated_samples_r=int(info[I_SAT_R]),
-        chatter=chatter, warnings=warnings, failure=_failure(status, detail, t_end, sig, config),
-        iae=float(info[I_IAE]), itae=float(info[I_ITAE]),
-        total_variation_u=float(info[I_TV_U]), total_variation_r=float(info[I_TV_R]),
-        settling_time=_settling(status, float(info[I_LAST_OUT]), t_end, config))
-
-
-def _settling(status: str, last_out: float, t_end: float, config: Any) -> float | None:
-    """The time from which R_e stayed below b_inf to the end of a completed run."""
-    if status != "ok" or last_out >= t_end:
-        return None
-    return 0.0 if last_out < 0.0 else last_out + config.simulation.Ts
+    # the last signals name the values of a run that ended early; a completed run's diagnosis
+    # and failure do not read them
+    sig = {} if status == "ok" else dict(zip(layout.signals, (float(x) for x in last_sig),
+                                             strict=True))
+    t_end, samples = numbers["t_end"], numbers["samples"]
+    message = diagnose(status, detail, t_end, sig, config, samples, numbers["max_R_n"], info)
+    return summarize(config, status=status, message=message, chatter=chatter, warnings=warnings,
+                     failure=_failure(status, detail, t_end, sig, config), **numbers)
 
 
 def _table(names: tuple[str, ...], data: np.ndarray):

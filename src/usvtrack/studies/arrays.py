@@ -27,20 +27,21 @@ from typing import Any
 
 import numpy as np
 
-from ..core.params import ConfigError, check_number
-from ..core.status import OK
+from ..core.params import ConfigError, check_number, in_range
+from ..core.status import D_NONE, OK
 from ..sim.batch import BLOCK_MIN_SAMPLES, run_rows
 from ..sim.compose import loop_module
 from ..sim.flat import scenario_group, scenario_row
 from ..sim.layout import I_STATUS
 from ..sim.metrics import may_chatter
-from ..sim.result import summary_from_kernel
+from ..sim.result import diagnose, kernel_numbers, numbers_of, summary_from_kernel
+from .rows import METRICS, NUMBERS, Rows, row_names, sql_column, sql_value
 from .study import Study
 
 __all__ = ["ArrayCases", "SPOT_EVERY", "may_chatter"]
 
 #: one case in this many is also built in full and checked against its array row
-SPOT_EVERY = 64
+SPOT_EVERY = 256
 _NUMERIC = ("values", "linspace", "logspace", "uniform", "normal", "loguniform", "choice")
 
 
@@ -85,18 +86,7 @@ class ArrayCases:
             return None
         return cls(study, base_args, row, positions)
 
-    def changes(self, k: int) -> tuple[list[tuple[str, Any]], dict[str, Any]]:
-        """Case ``k``'s dotted-path changes and stored values (as the per-case path makes
-        them)."""
-        changes: list[tuple[str, Any]] = []
-        values: dict[str, Any] = {}
-        for v, val in zip(self.study.vary, self.study.draws(k), strict=True):
-            c, vals = self.study._changes(v, val)
-            changes += c
-            values.update(vals)
-        return changes, values
-
-    def rows(self, indices: list[int], run_one) -> list[dict[str, Any]] | None:
+    def rows(self, indices: list[int], run_one) -> Rows | None:
         """The store rows of cases ``indices`` (``run_one(k)`` gives the per-case row of a
         case this path leaves to it: a drawn value out of its range); None if a spot check
         failed, in this chunk or an earlier one (the caller then runs the cases one by
@@ -104,16 +94,14 @@ class ArrayCases:
         if self.disabled:
             return None
         t0 = time.perf_counter()
+        values, changes = self.study.change_columns(np.asarray(indices, dtype=np.int64))
         P = np.tile(self.row, (len(indices), 1))
-        values, own = [], {}
-        for i, k in enumerate(indices):
-            changes, vals = self.changes(k)
-            values.append(vals)
-            try:
-                for path, x in changes:
-                    P[i, self.positions[path]] = float(check_number(path, x, self.meta[path]))
-            except ConfigError:
-                own[i] = k  # the per-case path records it (status error, its message)
+        bad = np.zeros(len(indices), dtype=bool)
+        for path, col in changes.items():
+            x, ok = self._checked(path, col)
+            bad |= ~ok
+            P[:, self.positions[path]] = x[:, None]
+        own = {i: k for i, k in enumerate(indices) if bad[i]}  # the per-case path records it
         if any(k % SPOT_EVERY == 0 and i not in own and not self._spot(k, P[i])
                for i, k in enumerate(indices)):
             self.disabled = True
@@ -124,24 +112,63 @@ class ArrayCases:
         except Exception:  # a component that raises: its cases are recorded one by one
             return None
         wall = (time.perf_counter() - t0) / max(len(indices), 1)
-        from .sweep import METRICS
+        return self._store_rows(indices, own, values, run_one, (info, last_sig, chat, layout),
+                                wall)
 
-        quiet = ~may_chatter(chat)
-        out = []
+    def _store_rows(self, indices: list[int], own: dict[int, int], values: dict[str, list],
+                    run_one, ran: tuple, wall: float) -> Rows:
+        """The store rows of the cases run. A completed run whose last windows cannot hold a
+        chattering warning (the vast majority) has its row made from the chunk's
+        :func:`kernel_numbers` and its diagnosis alone: its summary's other parts are
+        constants (status ok, no warnings, no failure) and its chatter block is not stored. The
+        others get their full summary, a run that did not complete against its own scenario."""
+        info, last_sig, chat, layout = ran
+        study, names = self.study, row_names(self.study)
+        numbers = kernel_numbers(self.base, info)
+        by_case = list(zip(*(sql_column(numbers[m]) for m in NUMBERS), strict=True))
+        drawn = list(zip(*([sql_value(v) for v in values[c]] for c in study.columns),
+                         strict=True)) if values else [()] * len(indices)
+        completed = info[:, I_STATUS] == OK
+        plain = (completed & ~may_chatter(chat)).tolist()
+        t_end, samples, max_R_n = (numbers[m].tolist() for m in ("t_end", "samples", "max_R_n"))
+        out, failed = [], 0
         for i, k in enumerate(indices):
-            if i in own:
-                out.append(run_one(k))
+            if i not in own and plain[i]:
+                message = diagnose("ok", D_NONE, t_end[i], {}, self.base, samples[i],
+                                   max_R_n[i])
+                out.append((study.case_id(k), k, f"{study.seed}/{k}", *drawn[i], "ok", message,
+                            *by_case[i], "[]", None, wall))
                 continue
-            ok = info[i, I_STATUS] == OK
-            cfg = self.base if ok else self.study.case(k)[0]
-            # a completed run whose last windows cannot hold a chattering warning: the chatter
-            # block is not stored, so its accounts need not be summarised
-            s = summary_from_kernel(cfg, info[i], last_sig[i], layout,
-                                    None if ok and quiet[i] else chat[i])
-            out.append({"case_id": self.study.case_id(k), "idx": k,
-                        "seed": f"{self.study.seed}/{k}", **values[i],
-                        **{m: s[m] for m in METRICS}, "wall_s": wall})
-        return out
+            if i in own:
+                row = run_one(k)
+            else:
+                cfg = self.base if completed[i] else study.case(k)[0]
+                s = summary_from_kernel(cfg, info[i], last_sig[i], layout, chat[i],
+                                        numbers=numbers_of(numbers, i))
+                row = {"case_id": study.case_id(k), "idx": k, "seed": f"{study.seed}/{k}",
+                       **{c: vals[i] for c, vals in values.items()},
+                       **{m: s[m] for m in METRICS}, "wall_s": wall}
+            failed += row["status"] != "ok"
+            out.append(tuple([sql_value(row.get(n)) for n in names]))
+        return Rows(names, out, failed)
+
+    def _checked(self, path: str, col: list) -> tuple[np.ndarray, np.ndarray]:
+        """The values of ``path`` for the cases as floats, and which of them are in the
+        field's range (:func:`check_number`'s rule, applied to the whole column at once when
+        every value is a float)."""
+        m = self.meta[path]
+        if m["kind"] is float and all(type(x) is float for x in col):
+            x = np.array(col, dtype=np.float64)
+            return x, in_range(x, m)
+        x = np.full(len(col), np.nan)
+        ok = np.zeros(len(col), dtype=bool)
+        for i, v in enumerate(col):
+            try:
+                x[i] = float(check_number(path, v, m))
+                ok[i] = True
+            except ConfigError:
+                pass
+        return x, ok
 
     def _spot(self, k: int, row: np.ndarray) -> bool:
         """True if case ``k`` built in full has exactly the array row ``row``."""

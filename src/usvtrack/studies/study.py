@@ -46,7 +46,6 @@ import itertools
 import json
 import math
 import tomllib
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,7 +53,8 @@ from typing import Any
 import numpy as np
 
 from ..config import PRESETS, Scenario, dumps, load_config, preset
-from ..core.params import ConfigError, check_number
+from ..core.params import ConfigError, in_range
+from ..core.seeds import entropy_words, uniforms
 
 __all__ = ["Study", "load_study", "set_field", "GRID_KINDS", "RANDOM_KINDS"]
 
@@ -77,10 +77,39 @@ def set_field(s: Scenario, path: str, value: Any, where: str | None = None) -> S
         raise ConfigError(where, value, f"({exc.path}) {exc.allowed}") from None
 
 
-def _uniform(low: float, high: float, u: float) -> float:
-    """``rng.uniform(low, high)`` from the uniform number ``u`` it would draw: numpy's
+def _uniform(low: float, high: float, u: np.ndarray) -> np.ndarray:
+    """``rng.uniform(low, high)`` from the uniform numbers ``u`` it would draw: numpy's
     ``low + (high − low)·u``."""
     return low + (high - low) * u
+
+
+def _exp(x: np.ndarray) -> np.ndarray:
+    """``math.exp`` element by element: the C library's exp, whose last bit numpy's vectorised
+    exp need not share."""
+    return np.array([math.exp(t) for t in x.tolist()])
+
+
+def _first(values: Any) -> Any:
+    """The first case's value of :meth:`Vary.values_from`, as Python numbers."""
+    if isinstance(values, tuple):
+        return tuple(float(x[0]) for x in values)
+    return float(values[0])
+
+
+def _column(v: Vary, vals: list[Any]) -> Any:
+    """Drawn values of entry ``v`` (one per case) as :meth:`Vary.values_from` gives them: a
+    polar draw as three arrays, any other as the list itself (a choice keeps its types)."""
+    if v.kind == "polar":
+        return tuple(np.array(c, dtype=np.float64) for c in zip(*vals, strict=True))
+    return vals
+
+
+def _pose(x_d0: float, y_d0: float, d: float, b: float, h: float) -> tuple[float, ...]:
+    """The initial pose of a polar draw: at distance ``d`` from the target's initial position
+    ``(x_d0, y_d0)`` in direction ``b``, heading ``h`` off the line of sight to the target."""
+    x = x_d0 + d * math.cos(b)
+    y = y_d0 + d * math.sin(b)
+    return x, y, math.atan2(y_d0 - y, x_d0 - x) + h
 
 
 @dataclass(frozen=True)
@@ -117,27 +146,27 @@ class Vary:
         ``loguniform`` 1), or None for a kind that draws otherwise (``normal``, ``choice``)."""
         return {"polar": 3, "uniform": 1, "loguniform": 1}.get(self.kind)
 
-    def draw_from(self, u: Iterator[float]) -> Any:
-        """A draw from the next uniform numbers in [0, 1) of ``u``, for the kinds that take
-        them (:attr:`uniform_numbers`): the values ``rng.uniform`` gives for the same numbers
-        (``low + (high − low) u``, numpy's own formula)."""
+    def values_from(self, U: np.ndarray) -> Any:
+        """This entry's draws from uniform numbers in [0, 1), one row of ``U`` per case (its
+        first :attr:`uniform_numbers` columns), for the kinds that take them: an array of values
+        (``polar``: distances, bearings, headings), the values ``rng.uniform`` gives for the
+        same numbers (``low + (high − low) u``, numpy's own formula, element by element)."""
         a = self.arg
         if self.kind == "uniform":
-            return _uniform(float(a[0]), float(a[1]), next(u))
+            return _uniform(a[0], a[1], U[:, 0])
         if self.kind == "loguniform":
-            return float(math.exp(_uniform(math.log(a[0]), math.log(a[1]), next(u))))
-        lo, hi = (float(x) for x in a["distance"])  # polar
-        if a["area"]:  # uniform over the annulus lo <= d <= hi
-            d = float(math.sqrt(_uniform(lo * lo, hi * hi, next(u))))
+            return _exp(_uniform(math.log(a[0]), math.log(a[1]), U[:, 0]))
+        lo, hi = a["distance"]  # polar
+        if a["area"]:  # uniform over the annulus lo <= d <= hi (sqrt is exact: IEEE)
+            d = np.sqrt(_uniform(lo * lo, hi * hi, U[:, 0]))
         else:
-            d = _uniform(lo, hi, next(u))
-        b = _uniform(float(a["bearing"][0]), float(a["bearing"][1]), next(u))
-        return d, b, _uniform(float(a["heading"][0]), float(a["heading"][1]), next(u))
+            d = _uniform(lo, hi, U[:, 0])
+        return d, _uniform(*a["bearing"], U[:, 1]), _uniform(*a["heading"], U[:, 2])
 
     def draw(self, rng: np.random.Generator) -> Any:
         n = self.uniform_numbers
         if n is not None:
-            return self.draw_from(iter(rng.random(n).tolist()))
+            return _first(self.values_from(rng.random(n)[None, :]))
         a = self.arg
         if self.kind == "normal":
             return float(rng.normal(a[0], a[1]))
@@ -311,19 +340,63 @@ class Study:
 
     def draws(self, k: int) -> list[Any]:
         """Case ``k``'s value of every entry (grid position or draw from its own seed)."""
+        if self._uniform_draws is not None:
+            return [c[0] if v.is_grid else _first(c)
+                    for v, c in zip(self.vary, self.draw_columns(np.array([k])), strict=True)]
         g, _rep = divmod(k, self.replicates)
         shape = self.grid_shape
         gi = np.unravel_index(g, shape) if shape else ()
         rng = np.random.Generator(np.random.PCG64(  # = default_rng, without its checks
             np.random.SeedSequence(self.seed, spawn_key=(k,))))
         grid_pos = dict(zip((v.index for v in self.grid_axes), gi, strict=True))
-        n = self._uniform_draws
-        if n is None:  # a normal or choice entry: each entry draws in turn
-            return [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw(rng)
-                    for v in self.vary]
-        u = iter(rng.random(n).tolist())  # the same numbers as rng.uniform, one by one
-        return [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw_from(u)
+        return [v.grid()[int(grid_pos[v.index])] if v.is_grid else v.draw(rng)
                 for v in self.vary]
+
+    def draw_columns(self, ks: np.ndarray) -> list[Any]:
+        """The values of every entry for cases ``ks``, entry by entry: a list of grid values,
+        or the draws of :meth:`Vary.values_from` (arrays). When all random entries draw uniform
+        numbers only, every case's numbers come at once from :func:`usvtrack.core.seeds.uniforms`
+        (the numbers of the case's own ``SeedSequence(seed, spawn_key=(k,))``, bit for bit);
+        otherwise the cases are drawn one by one (:meth:`draws`)."""
+        n = self._uniform_draws
+        if n is None:
+            rows = [self.draws(int(k)) for k in ks]
+            return [[r[i] for r in rows] if v.is_grid else _column(v, [r[i] for r in rows])
+                    for i, v in enumerate(self.vary)]
+        U = uniforms(entropy_words(self.seed), ks.astype(np.uint64), n)
+        shape = self.grid_shape
+        gi = iter(np.unravel_index(ks // self.replicates, shape) if shape else ())
+        out: list[Any] = []
+        at = 0
+        for v in self.vary:
+            if v.is_grid:
+                grid = v.grid()
+                out.append([grid[i] for i in next(gi).tolist()])
+            else:
+                out.append(v.values_from(U[:, at:]))
+                at += v.uniform_numbers
+        return out
+
+    def change_columns(self, ks: np.ndarray) -> tuple[dict[str, list], dict[str, list]]:
+        """The stored values by column and the dotted-path changes by path of cases ``ks``,
+        as :meth:`case` makes them one case at a time: each a list over the cases."""
+        values: dict[str, list] = {}
+        changes: dict[str, list] = {}
+        for v, col in zip(self.vary, self.draw_columns(ks), strict=True):
+            if v.kind == "options":
+                raise ValueError("an options entry has no column of numbers")
+            if v.kind != "polar":
+                values[v.field] = changes[v.field] = (col.tolist() if isinstance(col, np.ndarray)
+                                                      else col)
+                continue
+            d, b, h = (c.tolist() for c in col)
+            x_d0, y_d0, _ = self.base.eta_d0
+            x, y, psi = (list(c) for c in zip(*map(functools.partial(_pose, x_d0, y_d0),
+                                                   d, b, h), strict=True))
+            values.update({"polar.distance": d, "polar.bearing": b, "polar.heading": h,
+                           "initial.x": x, "initial.y": y, "initial.psi": psi})
+            changes.update({"initial.x": x, "initial.y": y, "initial.psi": psi})
+        return values, changes
 
     @functools.cached_property
     def _uniform_draws(self) -> int | None:
@@ -339,10 +412,7 @@ class Study:
         if v.kind != "polar":
             return [(v.field, val)], {v.field: val}
         d, b, h = val
-        x_d0, y_d0, _ = self.base.eta_d0
-        x = x_d0 + d * math.cos(b)
-        y = y_d0 + d * math.sin(b)
-        psi = math.atan2(y_d0 - y, x_d0 - x) + h
+        x, y, psi = _pose(*self.base.eta_d0[:2], d, b, h)
         return ([("initial.x", x), ("initial.y", y), ("initial.psi", psi)],
                 {"polar.distance": d, "polar.bearing": b, "polar.heading": h,
                  "initial.x": x, "initial.y": y, "initial.psi": psi})
@@ -409,29 +479,26 @@ class Study:
 
     def draws_are_valid(self, max_corners: int = 4096) -> bool:
         """True if every case is valid judged from its drawn values alone: each value within
-        its field's range (checked value by value, without building the case), and the
+        its field's range (checked column by column, without building the case), and the
         scenario valid at every corner of the values drawn (the rules' monotonicity, as in
         :meth:`support_is_valid`)."""
-        columns = list(zip(*(self.draws(k) for k in range(self.n_cases)), strict=True))
+        columns = self.draw_columns(np.arange(self.n_cases, dtype=np.int64))
         ext = []
         for v, col in zip(self.vary, columns, strict=True):
             if v.kind == "polar":
-                d = [c[0] for c in col]
+                d = col[0]
                 a = v.arg
-                ext.append([(x, b, h) for x in (min(d), max(d)) for b in a["bearing"]
-                            for h in a["heading"]])
+                ext.append([(x, b, h) for x in (float(d.min()), float(d.max()))
+                            for b in a["bearing"] for h in a["heading"]])
                 continue
-            if v.kind == "choice" or v.is_grid or not all(isinstance(x, float) for x in col):
+            if v.kind == "choice" or v.is_grid:
                 ext.append(list(dict.fromkeys(col)))
                 continue
-            attr, key, _ = self.base._locate(v.field, col[0])
-            meta = type(getattr(self.base, attr)).field_meta(key)
-            try:
-                for x in col:
-                    check_number(v.field, x, meta)
-            except ConfigError:
+            x = np.asarray(col, dtype=np.float64)  # uniform, loguniform, normal: floats
+            attr, key, _ = self.base._locate(v.field, float(x[0]))
+            if not in_range(x, type(getattr(self.base, attr)).field_meta(key)).all():
                 return False
-            ext.append([min(col), max(col)])
+            ext.append([float(x.min()), float(x.max())])
         return self._corners_valid(ext, max_corners)
 
     def validate(self, exhaustive_below: int = 20_000) -> None:

@@ -35,15 +35,11 @@ from ..core.params import ConfigError
 from ..outputs.tables import write_table
 from ..sim.batch import process_pool, run_summary, stop_pool
 from .arrays import ArrayCases
+from .rows import METRICS, Rows, row_names
 from .study import Study, load_study, loads_study
 
 __all__ = ["run_study", "open_store", "Store", "rerun_case", "export", "METRICS"]
 
-METRICS = ("status", "message", "t_end", "samples", "max_R_n", "rms_R_e_last_50s", "final_R_e",
-           "transmissions_u", "transmissions_r", "transmissions_per_s_u",
-           "transmissions_per_s_r", "effort_u", "effort_r", "saturated_s_u", "saturated_s_r",
-           "iae", "itae", "total_variation_u", "total_variation_r", "settling_time",
-           "warnings", "failure")
 _SQL_TYPES = {"status": "TEXT", "message": "TEXT", "failure": "TEXT", "warnings": "TEXT",
               "samples": "INTEGER",
               "transmissions_u": "INTEGER", "transmissions_r": "INTEGER"}
@@ -105,14 +101,18 @@ class Store:
     def finished(self) -> set[int]:
         return {r[0] for r in self.db.execute("SELECT idx FROM cases")}
 
-    def write(self, rows: list[dict[str, Any]]) -> int:
+    def write(self, rows: list[dict[str, Any]] | Rows) -> int:
         """Insert finished cases in one transaction; returns how many were new."""
-        names = ["case_id", "idx", "seed", *self.columns, *METRICS, "wall_s"]
+        if not isinstance(rows, Rows):
+            rows = Rows.of(rows, row_names(self.study))
+        elif rows.names != row_names(self.study):
+            raise ValueError("rows of another study's columns")
+        names = rows.names
         sql = (f"INSERT OR IGNORE INTO cases ({', '.join(self._q(n) for n in names)}) "
                f"VALUES ({', '.join('?' for _ in names)})")
         before = self.db.total_changes
         with self.transaction():
-            self.db.executemany(sql, [[_sql(r.get(n)) for n in names] for r in rows])
+            self.db.executemany(sql, rows.values)
         return self.db.total_changes - before
 
     def frame(self):
@@ -145,27 +145,6 @@ def _meta(db: sqlite3.Connection, key: str) -> str | None:
 def db_path(db: sqlite3.Connection) -> str:
     """The file of an open SQLite connection."""
     return db.execute("PRAGMA database_list").fetchone()[2]
-
-
-def _sql(v: Any) -> Any:
-    """A row's value as SQLite takes it: a non-finite float as NULL, numpy scalars as Python
-    numbers, dicts and lists as JSON."""
-    t = type(v)
-    if t is float:  # most values: tested first, by their exact type
-        return v if math.isfinite(v) else None
-    if t is int or t is str or v is None:
-        return v
-    return _sql_other(v)
-
-
-def _sql_other(v: Any) -> Any:
-    if isinstance(v, (dict, list)):
-        return json.dumps(v)
-    if isinstance(v, (np.floating, np.integer)):
-        return v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
 
 
 def stored_digest(out: str | Path) -> str | None:
@@ -254,11 +233,12 @@ def _arrays_of(text: str, root: str, base: str) -> ArrayCases | None:
     return ArrayCases.of(_study_from(text, root, base))
 
 
-def run_cases(text: str, root: str, base: str, arrays: bool, indices: list[int],
-              keep_dir: str | None = None) -> list[dict[str, Any]]:
+def run_chunk(text: str, root: str, base: str, arrays: bool, indices: list[int],
+              keep_dir: str | None = None) -> Rows:
     """Run cases of the study given by its text and its base scenario's TOML; returns their
-    store rows. A case that raises is recorded with status ``error`` and the error as its
-    message: it never breaks the pool.
+    store rows, made ready for the store here (the main process only inserts them). A case
+    that raises is recorded with status ``error`` and the error as its message: it never breaks
+    the pool.
 
     Runs in worker processes (local pool or Dask); the study is parsed once per process.
     Without kept time series, a study whose entries are numbers the kernels take as they are
@@ -271,7 +251,13 @@ def run_cases(text: str, root: str, base: str, arrays: bool, indices: list[int],
         rows = fast.rows(indices, lambda k: _case_row(study, k, keep_dir))
         if rows is not None:
             return rows
-    return [_case_row(study, k, keep_dir) for k in indices]
+    return Rows.of([_case_row(study, k, keep_dir) for k in indices], row_names(study))
+
+
+def run_cases(text: str, root: str, base: str, arrays: bool, indices: list[int],
+              keep_dir: str | None = None) -> list[dict[str, Any]]:
+    """:func:`run_chunk`'s rows as dicts by column (values as stored)."""
+    return run_chunk(text, root, base, arrays, indices, keep_dir).dicts()
 
 
 def _case_row(study: Study, k: int, keep_dir: str | None) -> dict[str, Any]:
@@ -315,10 +301,10 @@ class Progress:
         self.last = 0.0
         self.every = every
 
-    def update(self, rows: list[dict[str, Any]]) -> None:
+    def update(self, rows: Rows) -> None:
         self.done += len(rows)
         self.new += len(rows)
-        self.failed += sum(r["status"] != "ok" for r in rows)
+        self.failed += rows.failed
         now = time.monotonic()
         if self.tty or now - self.last >= self.every or self.done == self.total:
             self.last = now
@@ -360,7 +346,7 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
         ``"tcp://host:port"`` of a scheduler, or ``"local:N"`` to start a
         ``dask.distributed.LocalCluster`` of N single-threaded worker processes.
     chunk_size : int, optional
-        Cases per task (default: about 4 tasks per worker in flight, at most 64 cases).
+        Cases per task (default :func:`chunk_cases`).
     keep_timeseries : bool
         Also write each case's full record to ``out/timeseries/<case>.npz``.
     force_new : bool
@@ -390,12 +376,12 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
             Path(keep_dir).mkdir(exist_ok=True)
         prog = Progress(study.n_cases, len(done), stream) if progress else None
         n_workers = workers or os.cpu_count() or 1
-        size = chunk_size or max(1, min(64, len(todo) // (4 * n_workers) or 1))
+        size = chunk_size or chunk_cases(len(todo), n_workers, study.base.simulation.n_steps)
         chunks = list(_chunks(todo, size))
         if max_chunks is not None:
             chunks = chunks[:max_chunks]
 
-        def sink(rows: list[dict[str, Any]]) -> None:
+        def sink(rows: Rows) -> None:
             store.write(rows)
             if prog:
                 prog.update(rows)
@@ -410,11 +396,24 @@ def run_study(study: Study | str | Path, out: str | Path, *, workers: int | None
                 "remaining": study.n_cases - finished}
 
 
+#: samples a task holds by default (about 0.1 s of simulation): below it, the fixed costs of
+#: a task (its submission, the compiled call, the store's transaction) show (measured: a study
+#: of 0.5 s cases ran at 16,000 cases/s in tasks of 64 cases, 19,300 in tasks of 256 or 1,024)
+CHUNK_SAMPLES = 2**19
+
+
+def chunk_cases(n: int, workers: int, n_steps: int) -> int:
+    """Cases per task for ``n`` cases of ``n_steps`` steps on ``workers``: at least 64 cases or
+    :data:`CHUNK_SAMPLES` samples, but at least 4 tasks per worker when there are fewer cases
+    (so that the workers finish together)."""
+    return max(1, min(max(64, CHUNK_SAMPLES // (n_steps + 1)), n // (4 * workers)))
+
+
 def _run_local(workers: int, job: tuple[str, str, str], chunks: list[list[int]],
                keep_dir: str | None, sink: Callable) -> None:
     if workers == 1 or len(chunks) <= 1:
         for c in chunks:
-            sink(run_cases(*job, c, keep_dir))
+            sink(run_chunk(*job, c, keep_dir))
         return
     from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -427,7 +426,7 @@ def _run_local(workers: int, job: tuple[str, str, str], chunks: list[list[int]],
             with process_pool(workers) as pool:
                 try:
                     it = iter(enumerate(left))
-                    pending = {pool.submit(run_cases, *job, c, keep_dir): i
+                    pending = {pool.submit(run_chunk, *job, c, keep_dir): i
                                for i, c in _take(it, 2 * workers)}
                     while pending:
                         done, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -436,7 +435,7 @@ def _run_local(workers: int, job: tuple[str, str, str], chunks: list[list[int]],
                             sink(f.result())
                             written.add(i)
                             for j, c in _take(it, 1):
-                                pending[pool.submit(run_cases, *job, c, keep_dir)] = j
+                                pending[pool.submit(run_chunk, *job, c, keep_dir)] = j
                 except BaseException as exc:
                     if not isinstance(exc, Exception):  # Ctrl-C, SIGTERM: stop the workers
                         interrupted.append(exc)
@@ -525,7 +524,7 @@ def _run_dask(address: str, job: tuple[str, str, str], chunks: list[list[int]],
     else:
         client = _connect(address, timeout)
     try:
-        futures = [client.submit(run_cases, *job, c, keep_dir, pure=False, retries=3)
+        futures = [client.submit(run_chunk, *job, c, keep_dir, pure=False, retries=3)
                    for c in chunks]
         for f in as_completed(futures):
             try:
