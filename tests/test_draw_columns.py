@@ -105,3 +105,46 @@ def test_the_range_of_a_column_is_the_range_of_each_value(m):
         except ConfigError:
             want.append(False)
     assert in_range(x, m).tolist() == want
+
+
+def test_the_numbers_of_many_runs_at_once_are_those_of_each_run_alone():
+    """``kernel_numbers`` on a 2-D array (numpy, column by column) and on one run's vector
+    (Python numbers) give the same numbers, to the bit, also at the edges: no sample, no sample
+    in the last-50-s window, a non-finite final error, a run that never left b_inf (last_out
+    < 0), one outside it at its end, one that did not complete."""
+    import usvtrack
+    from usvtrack.core.status import DIVERGED, OK
+    from usvtrack.sim.layout import (
+        I_FINAL_RE,
+        I_LAST_OUT,
+        I_NWIN,
+        I_SAMPLES,
+        I_STATUS,
+        I_T_END,
+        N_INFO,
+    )
+    from usvtrack.sim.result import kernel_numbers, numbers_of
+
+    cfg = usvtrack.paper_scenario("I")
+    rng = np.random.default_rng(5)
+    info = rng.uniform(0.0, 50.0, size=(9, N_INFO))
+    info[:, I_SAMPLES] = np.floor(info[:, I_SAMPLES] * 1000)
+    info[:, I_STATUS] = OK
+    info[0, I_SAMPLES] = 0
+    info[1, I_NWIN] = 0
+    info[2, I_FINAL_RE] = np.inf
+    info[3, I_FINAL_RE] = np.nan
+    info[4, I_LAST_OUT] = -1.0
+    info[5, I_LAST_OUT] = info[5, I_T_END] + 1.0
+    info[6, I_STATUS] = DIVERGED
+    many = kernel_numbers(cfg, info)
+    for i in range(len(info)):
+        alone = numbers_of(kernel_numbers(cfg, info[i]))
+        assert alone == numbers_of(many, i), i
+        assert {type(v) for v in alone.values()} <= {int, float, type(None)}
+    assert numbers_of(many, 0)["transmissions_per_s_u"] is None
+    assert numbers_of(many, 1)["rms_R_e_last_50s"] is None
+    assert numbers_of(many, 2)["final_R_e"] is None and numbers_of(many, 3)["final_R_e"] is None
+    assert numbers_of(many, 4)["settling_time"] == 0.0
+    assert numbers_of(many, 5)["settling_time"] is None
+    assert numbers_of(many, 6)["settling_time"] is None

@@ -29,7 +29,7 @@ from ..core.processes import ProcessStream, WorkerError, process_pool, stop_pool
 from .compose import loop_module
 from .flat import scenario_group
 from .layout import N_CHATTER, N_INFO, N_WINDOWS, Layout
-from .result import summary_from_kernel
+from .result import kernel_numbers, numbers_of, summary_from_kernel
 from .simulate import kernel_args, run_kernel, simulate
 
 __all__ = ["simulate_batch", "iter_batch", "run_summary", "run_summaries", "run_rows",
@@ -105,8 +105,10 @@ def run_summaries(configs: Sequence[Scenario], vectorised: bool | None = None
         P = np.array([rows[i][1] for i in idx], dtype=np.float64).reshape(len(idx), -1)
         info, last_sig, chat, layout = run_rows(loop_module(first), rows[idx[0]][0], P, first,
                                                 block=vectorised)
+        numbers = kernel_numbers(first, info)  # the cases share Ts and the horizon
         for j, i in enumerate(idx):
-            out[i] = summary_from_kernel(configs[i], info[j], last_sig[j], layout, chat[j])
+            out[i] = summary_from_kernel(configs[i], info[j], last_sig[j], layout, chat[j],
+                                         numbers=numbers_of(numbers, j))
     return out
 
 

@@ -179,10 +179,11 @@ KERNEL_NUMBERS = ("t_end", "max_R_n", "effort_u", "effort_r", "iae", "itae", "to
                   "final_R_e", "saturated_s_u", "saturated_s_r", "settling_time")
 
 
-def kernel_numbers(config: Any, info: np.ndarray) -> dict[str, np.ndarray]:
+def kernel_numbers(config: Any, info: np.ndarray | Sequence[float]) -> dict[str, Any]:
     """The numbers of the summaries of runs of ``config``'s ``Ts`` and horizon from the kernel's
-    info rows ``info[run, I_*]``, column by column (NaN for a summary's None, see
-    :data:`OPTIONAL_NUMBERS`); every figure is over every control sample, not the record.
+    info rows ``info[run, I_*]`` (a 2-D array: arrays, column by column), or of one run from
+    its info vector (Python numbers); NaN for a summary's None (:data:`OPTIONAL_NUMBERS`).
+    Every figure is over every control sample, not the record.
 
     ``rms_R_e_last_50s`` is the RMS of ``R_e`` over the samples of the last 50 s of the horizon
     (None if the run ended before that window began). Transmissions count the samples at which
@@ -194,36 +195,87 @@ def kernel_numbers(config: Any, info: np.ndarray) -> dict[str, np.ndarray]:
     forces; ``settling_time`` the time from which R_e stayed below the final bound b_inf to the
     end (None for a run that ended early or was outside it at its last sample). Elementwise
     IEEE arithmetic: a run's numbers do not depend on the runs beside it."""
+    many = isinstance(info, np.ndarray) and info.ndim == 2
+    x = _Columns(info) if many else _Numbers(np.asarray(info, dtype=np.float64).tolist())
     Ts = config.simulation.Ts
-    col = {name: info[:, i] for name, i in (
+    col = {name: x.at(i) for name, i in (
         ("t_end", I_T_END), ("max_R_n", I_MAX_RN), ("effort_u", I_EFFORT_U),
         ("effort_r", I_EFFORT_R), ("iae", I_IAE), ("itae", I_ITAE),
         ("total_variation_u", I_TV_U), ("total_variation_r", I_TV_R))}
     for name, i in (("samples", I_SAMPLES), ("transmissions_u", I_TRANS_U),
                     ("transmissions_r", I_TRANS_R)):
-        col[name] = info[:, i].astype(np.int64)
+        col[name] = x.count(i)
     dur = col["samples"] * Ts
-    nwin = info[:, I_NWIN]
-    last_out, t_end = info[:, I_LAST_OUT], info[:, I_T_END]
-    completed = info[:, I_STATUS] == OK
-    with np.errstate(divide="ignore", invalid="ignore"):
-        col["rms_R_e_last_50s"] = np.where(nwin > 0, np.sqrt(info[:, I_SUMSQ] / nwin), np.nan)
-        for c in ("u", "r"):
-            col[f"transmissions_per_s_{c}"] = np.where(dur > 0, col[f"transmissions_{c}"] / dur,
-                                                       np.nan)
-    final = info[:, I_FINAL_RE]
-    col["final_R_e"] = np.where(np.isfinite(final), final, np.nan)
-    col["saturated_s_u"] = info[:, I_SAT_U].astype(np.int64) * Ts
-    col["saturated_s_r"] = info[:, I_SAT_R].astype(np.int64) * Ts
-    col["settling_time"] = np.where(completed & (last_out < t_end),  # R_e < b_inf since then
-                                    np.where(last_out < 0.0, 0.0, last_out + Ts), np.nan)
+    col["rms_R_e_last_50s"] = x.sqrt(x.ratio(x.at(I_SUMSQ), x.at(I_NWIN)))
+    for c in ("u", "r"):
+        col[f"transmissions_per_s_{c}"] = x.ratio(col[f"transmissions_{c}"], dur)
+    col["final_R_e"] = x.finite(x.at(I_FINAL_RE))
+    col["saturated_s_u"] = x.count(I_SAT_U) * Ts
+    col["saturated_s_r"] = x.count(I_SAT_R) * Ts
+    last_out, t_end = x.at(I_LAST_OUT), x.at(I_T_END)
+    col["settling_time"] = x.where((x.at(I_STATUS) == OK) & (last_out < t_end),  # R_e < b_inf
+                                   x.where(last_out < 0.0, 0.0, last_out + Ts), math.nan)
     return {name: col[name] for name in KERNEL_NUMBERS}
 
 
-def numbers_of(cols: dict[str, np.ndarray], i: int) -> dict[str, Any]:
-    """Run ``i``'s numbers of :func:`kernel_numbers` as a summary holds them: Python numbers,
-    None for the NaN of an optional one."""
-    out = {name: c[i].item() for name, c in cols.items()}
+class _Columns:
+    """The operations of :func:`kernel_numbers` on the info rows of many runs (columns)."""
+
+    def __init__(self, info: np.ndarray) -> None:
+        self.info = info
+
+    def at(self, i: int) -> np.ndarray:
+        return self.info[:, i]
+
+    def count(self, i: int) -> np.ndarray:
+        return self.info[:, i].astype(np.int64)
+
+    @staticmethod
+    def ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``a / b`` where ``b > 0``, else NaN."""
+        return np.divide(a, b, out=np.full(b.shape, np.nan), where=b > 0)
+
+    sqrt = staticmethod(np.sqrt)
+
+    @staticmethod
+    def finite(a: np.ndarray) -> np.ndarray:
+        return np.where(np.isfinite(a), a, np.nan)
+
+    where = staticmethod(np.where)
+
+
+class _Numbers:
+    """The same operations on the info vector of one run (Python numbers: the same IEEE
+    arithmetic, without numpy's cost per call)."""
+
+    def __init__(self, info: list[float]) -> None:
+        self.info = info
+
+    def at(self, i: int) -> float:
+        return self.info[i]
+
+    def count(self, i: int) -> int:
+        return int(self.info[i])
+
+    @staticmethod
+    def ratio(a: float, b: float) -> float:
+        return a / b if b > 0 else math.nan
+
+    sqrt = staticmethod(math.sqrt)
+
+    @staticmethod
+    def finite(a: float) -> float:
+        return a if math.isfinite(a) else math.nan
+
+    @staticmethod
+    def where(c: bool, a: float, b: float) -> float:
+        return a if c else b
+
+
+def numbers_of(cols: dict[str, Any], i: int | None = None) -> dict[str, Any]:
+    """Run ``i``'s numbers of :func:`kernel_numbers` as a summary holds them (``i`` None: the
+    numbers of one run): Python numbers, None for the NaN of an optional one."""
+    out = dict(cols) if i is None else {name: c[i].item() for name, c in cols.items()}
     for name in OPTIONAL_NUMBERS:
         if out[name] != out[name]:
             out[name] = None
@@ -239,7 +291,7 @@ def summary_from_kernel(config: Any, info: Sequence[float], last_sig: Sequence[f
     run's :func:`numbers_of`, if the caller has them (computed for many runs at once)."""
     layout = layout or Layout.of(config)
     if numbers is None:
-        numbers = numbers_of(kernel_numbers(config, np.asarray(info, dtype=np.float64)[None]), 0)
+        numbers = numbers_of(kernel_numbers(config, info))
     chatter, warnings = ({}, []) if chat is None else chatter_summary(
         chat, config.simulation.Ts, config.simulation.n_steps)
     status = Status(int(info[I_STATUS])).label
