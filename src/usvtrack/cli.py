@@ -212,7 +212,8 @@ def _parser() -> argparse.ArgumentParser:
                     "empty, or holding this same study (which is then resumed)")
     _pool_options(sw)
     sw.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
-                    help="cases per task (None: about 4 tasks per worker, at most 64 cases)")
+                    help="cases per task (default: at least 64 cases or 2**19 samples, "
+                         "but at least 4 tasks per worker)")
     sw.add_argument("--keep-timeseries", action="store_true",
                     help="also write every case's record to DIR/timeseries/<case>.npz")
     sw.add_argument("--force-new", action="store_true",

@@ -10,14 +10,17 @@ nothing else (no derived copy such as ``1/m11``, no change of structure). Then a
 is the base row repeated with the drawn values written in, run by one compiled call
 (:func:`usvtrack.sim.batch.run_rows`).
 
-What stays per case in Python: the draws (each case keeps its own seed, so that a case can be
-rebuilt alone), the range check of each drawn value, and the stored row. A completed case's
-summary is computed against the base scenario, which is exact: with only numeric fields
-varied, nothing in a completed run's summary but the kernel's numbers depends on the case. A
-case that did not complete is built in full for its diagnosis. One case in every
-:data:`SPOT_EVERY` is also built in full and its row compared with the array's; any difference
-(or a field that is not a plain copy) sends the study down the per-case path, which gives
-the same rows case by case.
+What stays per case in Python is its row alone. The draws of a chunk's cases come as columns
+(:meth:`usvtrack.studies.study.Study.draw_columns`: each case still draws from its own seed, so
+that it can be rebuilt alone), each column is checked against its field's range at once, and
+the summaries' numbers of the chunk's runs come as columns too
+(:func:`usvtrack.sim.result.kernel_numbers`). A completed case's summary is computed against
+the base scenario, which is exact: with only numeric fields varied, nothing in a completed
+run's summary but the kernel's numbers depends on the case. A case that did not complete is
+built in full for its diagnosis, and a drawn value out of its range gets the per-case row. One
+case in every :data:`SPOT_EVERY` is also built in full and its row compared with the array's;
+any difference (or a field that is not a plain copy) sends the study down the per-case path,
+which gives the same rows case by case.
 """
 
 from __future__ import annotations
