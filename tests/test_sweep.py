@@ -359,3 +359,20 @@ def test_a_task_holds_a_tenth_of_a_second_of_samples_or_64_cases():
     assert chunk_cases(100, 2, 500) == 12  # 8 tasks of 12 and one of 4
     assert chunk_cases(3, 2, 500) == 1
     assert chunk_cases(0, 2, 500) == 1
+
+
+@pytest.mark.parametrize("arrays", [True, False])
+def test_the_progress_counts_the_cases_not_ok_as_the_store_holds_them(tmp_path, arrays):
+    """Cases that start up to 9.9 m away with b0 = 10 m partly fail: the progress line's
+    "not ok" is the number of stored rows whose status is not ok, through the arrays and case
+    by case."""
+    text = ('[study]\nname = "p"\nbase = "paper-I"\nseed = 3\nreplicates = 24\n[set]\n'
+            '"simulation.T" = 0.8\n"performance.b0" = 10.0\n[[vary]]\n'
+            'polar = { distance = [0.5, 9.9], bearing = [-3.14, 3.14], heading = [-1.0, 1.0] }\n')
+    stream = io.StringIO()
+    run_study(loads_study(text), tmp_path / "o", workers=1, chunk_size=5, stream=stream,
+              arrays=arrays)
+    with open_store(tmp_path / "o") as store:
+        bad = store.db.execute("SELECT count(*) FROM cases WHERE status != 'ok'").fetchone()[0]
+    assert 0 < bad < 24
+    assert stream.getvalue().strip().splitlines()[-1].endswith(f"not ok {bad}")
