@@ -38,7 +38,7 @@ from ..sim.flat import scenario_group, scenario_row
 from ..sim.layout import I_STATUS
 from ..sim.metrics import may_chatter
 from ..sim.result import diagnose, kernel_numbers, numbers_of, summary_from_kernel
-from .rows import METRICS, NUMBERS, Rows, row_names, sql_column, sql_value
+from .rows import NUMBERS, Rows, row_names, sql_column, sql_row, sql_value, store_row
 from .study import Study
 
 __all__ = ["ArrayCases", "SPOT_EVERY", "may_chatter"]
@@ -139,7 +139,7 @@ class ArrayCases:
             if i not in own and plain[i]:
                 message = diagnose("ok", D_NONE, t_end[i], {}, self.base, samples[i],
                                    max_R_n[i])
-                out.append((study.case_id(k), k, f"{study.seed}/{k}", *drawn[i], "ok", message,
+                out.append((study.case_id(k), k, study.seed_label(k), *drawn[i], "ok", message,
                             *by_case[i], "[]", None, wall))
                 continue
             if i in own:
@@ -148,11 +148,9 @@ class ArrayCases:
                 cfg = self.base if completed[i] else study.case(k)[0]
                 s = summary_from_kernel(cfg, info[i], last_sig[i], layout, chat[i],
                                         numbers=numbers_of(numbers, i))
-                row = {"case_id": study.case_id(k), "idx": k, "seed": f"{study.seed}/{k}",
-                       **{c: vals[i] for c, vals in values.items()},
-                       **{m: s[m] for m in METRICS}, "wall_s": wall}
+                row = store_row(study, k, {c: vals[i] for c, vals in values.items()}, s, wall)
             failed += row["status"] != "ok"
-            out.append(tuple([sql_value(row.get(n)) for n in names]))
+            out.append(sql_row(row, names))
         return Rows(names, out, failed)
 
     def _checked(self, path: str, col: list) -> tuple[np.ndarray, np.ndarray]:

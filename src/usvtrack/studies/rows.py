@@ -13,7 +13,8 @@ from ..sim.result import KERNEL_NUMBERS
 if TYPE_CHECKING:
     from .study import Study
 
-__all__ = ["METRICS", "NUMBERS", "Rows", "row_names", "sql_value", "sql_column"]
+__all__ = ["METRICS", "NUMBERS", "Rows", "row_names", "store_row", "sql_row", "sql_value",
+           "sql_column"]
 
 METRICS = ("status", "message", "t_end", "samples", "max_R_n", "rms_R_e_last_50s", "final_R_e",
            "transmissions_u", "transmissions_r", "transmissions_per_s_u",
@@ -42,7 +43,7 @@ class Rows(NamedTuple):
 
     @classmethod
     def of(cls, rows: list[dict[str, Any]], names: tuple[str, ...]) -> Rows:
-        return cls(names, [tuple([sql_value(r.get(n)) for n in names]) for r in rows],
+        return cls(names, [sql_row(r, names) for r in rows],
                    sum(r["status"] != "ok" for r in rows))
 
     def __len__(self) -> int:
@@ -51,6 +52,19 @@ class Rows(NamedTuple):
     def dicts(self) -> list[dict[str, Any]]:
         """The rows as dicts by column name (values as stored)."""
         return [dict(zip(self.names, v, strict=True)) for v in self.values]
+
+
+def store_row(study: Study, k: int, values: dict[str, Any], summary: dict[str, Any],
+              wall: float) -> dict[str, Any]:
+    """Case ``k``'s row by column: its id, index and seed, its drawn ``values``, the
+    :data:`METRICS` of its ``summary`` and its wall time."""
+    return {"case_id": study.case_id(k), "idx": k, "seed": study.seed_label(k), **values,
+            **{m: summary[m] for m in METRICS}, "wall_s": wall}
+
+
+def sql_row(row: dict[str, Any], names: tuple[str, ...]) -> tuple:
+    """A row by column as the store takes it: :func:`sql_value` of each of ``names``."""
+    return tuple([sql_value(row.get(n)) for n in names])
 
 
 def sql_value(v: Any) -> Any:

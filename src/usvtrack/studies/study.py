@@ -336,7 +336,11 @@ class Study:
         s, values = self._scenario(self.draws(k), self.case_id(k))
         s = s.replace(name=f"{self.name}/{self.case_id(k)}",
                       description=f"case {self.case_id(k)} of study {self.name}")
-        return s, values, f"{self.seed}/{k}"
+        return s, values, self.seed_label(k)
+
+    def seed_label(self, k: int) -> str:
+        """Case ``k``'s seed as stored: the study's seed and ``k``, its spawn key."""
+        return f"{self.seed}/{k}"
 
     def draws(self, k: int) -> list[Any]:
         """Case ``k``'s value of every entry (grid position or draw from its own seed)."""

@@ -35,7 +35,7 @@ from ..core.params import ConfigError
 from ..outputs.tables import write_table
 from ..sim.batch import process_pool, run_summary, stop_pool
 from .arrays import ArrayCases
-from .rows import METRICS, Rows, row_names
+from .rows import METRICS, Rows, row_names, store_row
 from .study import Study, load_study, loads_study
 
 __all__ = ["run_study", "open_store", "Store", "rerun_case", "export", "METRICS"]
@@ -101,11 +101,9 @@ class Store:
     def finished(self) -> set[int]:
         return {r[0] for r in self.db.execute("SELECT idx FROM cases")}
 
-    def write(self, rows: list[dict[str, Any]] | Rows) -> int:
+    def write(self, rows: Rows) -> int:
         """Insert finished cases in one transaction; returns how many were new."""
-        if not isinstance(rows, Rows):
-            rows = Rows.of(rows, row_names(self.study))
-        elif rows.names != row_names(self.study):
+        if rows.names != row_names(self.study):
             raise ValueError("rows of another study's columns")
         names = rows.names
         sql = (f"INSERT OR IGNORE INTO cases ({', '.join(self._q(n) for n in names)}) "
@@ -263,16 +261,14 @@ def run_cases(text: str, root: str, base: str, arrays: bool, indices: list[int],
 def _case_row(study: Study, k: int, keep_dir: str | None) -> dict[str, Any]:
     """The store row of case ``k``, the case built and run on its own."""
     t0 = time.perf_counter()
-    cid = study.case_id(k)
     try:
-        cfg, values, seed = study.case(k)
-        summary = _run_one(cfg, keep_dir, cid)
+        cfg, values, _seed = study.case(k)
+        summary = _run_one(cfg, keep_dir, study.case_id(k))
     except Exception as exc:  # recorded, never lost, never fatal to the pool
-        values, seed = {}, f"{study.seed}/{k}"
+        values = {}
         summary = {m: None for m in METRICS}
         summary.update(status="error", message=f"{type(exc).__name__}: {exc}")
-    return {"case_id": cid, "idx": k, "seed": seed, **values,
-            **{m: summary[m] for m in METRICS}, "wall_s": time.perf_counter() - t0}
+    return store_row(study, k, values, summary, time.perf_counter() - t0)
 
 
 def _run_one(cfg, keep_dir: str | None, case_id: str) -> dict[str, Any]:
