@@ -318,6 +318,12 @@ class Scenario:
         return self.replace(**{attr: getattr(self, attr).replace(**kv)
                                for attr, kv in grouped.items()})
 
+    def field_meta(self, path: str, value: Any = 0.0) -> dict[str, Any]:
+        """The metadata (range, unit, kind: :func:`usvtrack.core.params.param`) of the field at
+        dotted ``path`` (``value``: what an error about the path names)."""
+        attr, key, _ = self._locate(path, value)
+        return type(getattr(self, attr)).field_meta(key)
+
     def _locate(self, path: str, value: Any) -> tuple[str, str, type[Component] | None]:
         """``(attribute, key, component to switch to or None)`` of a dotted path."""
         table, _, key = path.rpartition(".")

@@ -60,16 +60,12 @@ class ArrayCases:
         self.row = np.array(row, dtype=np.float64)
         self.positions = positions
         self.module = loop_module(study.base)
-        self.meta = {path: self._meta(path) for path in positions}
+        self.meta = {path: self.base.field_meta(path) for path in positions}
         #: set by a failed spot check: the rest of the study goes case by case
         self.disabled = False
         #: the vectorised block for every chunk when the whole study holds enough samples to
         #: pay for its compilation (a chunk alone rarely does: BLOCK_MIN_SAMPLES)
         self.block = study.n_cases * (study.base.simulation.n_steps + 1) >= BLOCK_MIN_SAMPLES
-
-    def _meta(self, path: str) -> dict[str, Any]:
-        attr, key, _ = self.base._locate(path, 0.0)
-        return type(getattr(self.base, attr)).field_meta(key)
 
     @classmethod
     def of(cls, study: Study) -> ArrayCases | None:

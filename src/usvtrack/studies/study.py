@@ -499,8 +499,7 @@ class Study:
                 ext.append(list(dict.fromkeys(col)))
                 continue
             x = np.asarray(col, dtype=np.float64)  # uniform, loguniform, normal: floats
-            attr, key, _ = self.base._locate(v.field, float(x[0]))
-            if not in_range(x, type(getattr(self.base, attr)).field_meta(key)).all():
+            if not in_range(x, self.base.field_meta(v.field, float(x[0]))).all():
                 return False
             ext.append([float(x.min()), float(x.max())])
         return self._corners_valid(ext, max_corners)
