@@ -39,7 +39,7 @@ def test_the_environment_passes_gymnasiums_checker():
 
 def test_the_papers_law_as_a_policy_reproduces_simulate():
     """One step per sample; action = tau / 1024 (a power of two: the scaling is exact). The
-    environment then runs exactly the loop of simulate()."""
+    environment then runs exactly the loop of simulate(), to the bit."""
     cfg = _short(T=3.0)
     ref = usvtrack.simulate(cfg)
     env = usvtrack.envs.TrackingEnv(cfg, tau_u_max=1024.0, tau_r_max=1024.0, initial=None)
@@ -54,7 +54,7 @@ def test_the_papers_law_as_a_policy_reproduces_simulate():
         R_e.append(obs[2])
         done = terminated or truncated
     assert not terminated and len(R_e) == len(ref)
-    np.testing.assert_allclose(R_e, ref["R_e"], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(R_e, ref["R_e"])  # the same sample: the same bits
 
 
 def test_seeding_reproduces_episodes():

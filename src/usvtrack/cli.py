@@ -105,6 +105,9 @@ def _parser() -> argparse.ArgumentParser:
                    "timeseries.csv (exact text, about 2.5 times larger)")
     r.add_argument("--no-figures", action="store_true", help="skip the figures")
     r.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    r.add_argument("--no-jit", action="store_true",
+                   help="run every kernel as plain Python, uncompiled (the same bits; for "
+                        "writing a component: an error is a traceback ending in its line)")
     _figure_options(r)
 
     _add_paper(sub)
@@ -445,6 +448,10 @@ def _dispatch(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, cfg) -> int:
+    if args.no_jit:
+        from .core.jit import NO_JIT_ENV
+
+        os.environ[NO_JIT_ENV] = "1"
     scenario = cfg.load_config(args.config)
     check_out(args.out, args.overwrite)  # before the run: a bad --out wastes no time
     from .sim.simulate import simulate

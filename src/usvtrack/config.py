@@ -41,7 +41,7 @@ from .control.funnel import PerformanceParams
 from .control.paper import PaperControllerParams
 from .control.quantizer import HysteresisLogQuantizer
 from .control.rbf import RBFParams
-from .core.component import Component, Registry, component_of
+from .core.component import Component, Registry, component_of, set_example_scenario
 from .core.params import ConfigError, Params, param
 from .models import ACTUATORS, DISTURBANCES, LINKS, REFERENCES, THRUSTERS, VESSELS
 from .models.actuator import ActuatorParams
@@ -347,6 +347,20 @@ class Scenario:
         return attr, key, None
 
 
+
+#: the scenario a component's example parameters are checked in (default parts)
+_EXAMPLE: list[Scenario] = []
+
+
+def _example_of(cls: type[Component]) -> tuple[Params, Scenario]:
+    """A component's example parameters and the scenario (the defaults) they are checked in
+    (:meth:`usvtrack.core.component.Component.check_contract`)."""
+    if not _EXAMPLE:
+        _EXAMPLE.append(Scenario())
+    return cls.example(), _EXAMPLE[0]
+
+
+set_example_scenario(_example_of)
 
 _PLAIN_CLASSES: dict[str, type[Params]] = {"initial": InitialState,
                                            "performance": PerformanceParams,

@@ -1,9 +1,10 @@
-"""A test-only plug-in: the paper's law, except that the first case built after the file named by
-``USVTRACK_TEST_DIE_ONCE`` is created kills its own process (a worker dying mid-chunk). The
-fault lives here, in the tests, not in the package."""
+"""A test-only plug-in: the paper's law, except that the first case a worker process builds once
+``USVTRACK_TEST_DIE_ONCE`` names a file (which it then creates) kills that worker (a worker dying
+mid-chunk). The fault lives here, in the tests, not in the package."""
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from dataclasses import dataclass
 
@@ -24,7 +25,9 @@ class DieOnce(PaperLaw):
     @classmethod
     def kernel_params(cls, params, scenario):
         marker = os.environ.get("USVTRACK_TEST_DIE_ONCE")
-        if marker:
+        # only a worker dies: the coordinating process builds kernel parameters too (the
+        # contract check of a component it loads)
+        if marker and multiprocessing.parent_process() is not None:
             try:
                 fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
             except FileExistsError:

@@ -46,9 +46,27 @@ _TAU_MIN = dict(lo=0.0, lo_open=True, doc="smallest nonzero level tau_min > 0")
 
 
 @kernel
+def _power(x, n):
+    """``x ** n`` for an integer ``n`` by binary exponentiation, numba's own algorithm for a
+    float raised to an integer (``int_power`` in numba/cpython/numbers.py: squarings up to
+    ``|n| = 0x10000``, ``math.pow`` beyond), written out so that the kernel run as plain
+    Python (``--no-jit``) gives the compiled bits; Python's ``**`` calls libm's ``pow``."""
+    m = -n if n < 0 else n
+    if m > 0x10000:
+        return math.pow(x, float(n))
+    r = 1.0
+    while m != 0:
+        if m & 1:
+            r *= x
+        m >>= 1
+        x *= x
+    return 1.0 / r if n < 0 else r
+
+
+@kernel
 def _tau_i(i, delta, tau_min):
     """Level ``τ_i = ρ^(1−i) τ_min = ((1+δ)/(1−δ))^(i−1) τ_min``, i ≥ 1."""
-    return tau_min * ((1.0 + delta) / (1.0 - delta)) ** (i - 1)
+    return tau_min * _power((1.0 + delta) / (1.0 - delta), i - 1)
 
 
 @kernel

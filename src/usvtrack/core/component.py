@@ -28,7 +28,10 @@ from __future__ import annotations
 
 import importlib
 import importlib.metadata
+import math
+import traceback
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -36,9 +39,68 @@ import numpy as np
 from .params import ConfigError, Params
 
 __all__ = ["Component", "Vessel", "Reference", "Disturbance", "Actuator", "Quantizer", "Link",
-           "Thruster", "Controller", "Registry", "component_of", "ENTRY_POINT_GROUP", "KINDS"]
+           "Thruster", "Controller", "Registry", "component_of", "ENTRY_POINT_GROUP", "KINDS",
+           "ContractError", "set_example_scenario"]
 
 ENTRY_POINT_GROUP = "usvtrack.components"
+#: the ``usvtrack`` package directory (as :data:`usvtrack.core.jit.PACKAGE_ROOT`; this module
+#: does not import the compiler: processes that only read records and draw import it too)
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+
+
+def _jit():
+    """:mod:`usvtrack.core.jit`, imported when a kernel is first needed."""
+    from . import jit
+
+    return jit
+
+
+class ContractError(TypeError):
+    """A component whose kernels do not return what its kind's signature and its declarations
+    (``state_names``, ``signal_names``) say; the message names the class and the kernel."""
+
+    def __eq__(self, other: object) -> bool:  # equal after a trip through pickle (pools, Dask)
+        return type(other) is type(self) and other.args == self.args
+
+    __hash__ = TypeError.__hash__
+
+
+#: the scenario a component's example parameters are checked in (``usvtrack.config`` sets it:
+#: the component layer does not know scenarios): ``cls -> (params, scenario)``
+_example_scenario: list[Callable[[type], tuple[Params, Any]] | None] = [None]
+
+
+def set_example_scenario(fn: Callable[[type], tuple[Params, Any]]) -> None:
+    """Set how a component's contract check finds its example: ``fn(cls) -> (parameters,
+    scenario)``, the scenario providing what ``kernel_params`` reads (``simulation.Ts`` …)."""
+    _example_scenario[0] = fn
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (bool, int, float, np.bool_, np.integer, np.floating))
+
+
+def _shape(x: Any, arrays: bool = False) -> Any:
+    """The structure of a kernel's value: its nesting and a token per number (``arrays``: an
+    array counts as one leaf)."""
+    if isinstance(x, tuple):
+        return tuple(_shape(v, arrays) for v in x)
+    if _is_number(x):
+        return "n"
+    if arrays and isinstance(x, np.ndarray):
+        return "array"
+    return type(x).__name__
+
+
+def _show(x: Any) -> str:
+    """A kernel's value in words: ``3 numbers``, ``(2 numbers, 1 numbers)``, ``a float``."""
+    if isinstance(x, tuple):
+        if all(_is_number(v) for v in x):
+            return f"{len(x)} number{'' if len(x) == 1 else 's'}"
+        return "(" + ", ".join(_show(v) for v in x) + ")"
+    if isinstance(x, np.ndarray):
+        return "an array"
+    return f"a {type(x).__name__}" if not _is_number(x) else "a number"
 
 
 class Component:
@@ -66,6 +128,75 @@ class Component:
         return cls.params_class()
 
     @classmethod
+    def kernel(cls, role: str) -> Callable:
+        """The kernel of ``role`` as Python code calls it: compiled, or its plain-Python twin
+        with ``USVTRACK_NO_JIT=1`` (:func:`usvtrack.core.jit.jit_disabled`)."""
+        fn = cls.kernels[role]
+        jit = _jit()
+        return jit.quiet(jit.python_twin(fn)) if jit.jit_disabled() else fn
+
+    @classmethod
+    def where(cls) -> str:
+        """``module:Class``, as a plug-in is named in a scenario file."""
+        return f"{cls.__module__}:{cls.__qualname__}"
+
+    @classmethod
+    def check_contract(cls, params: Params | None = None, scenario: Any = None) -> None:
+        """Run each kernel once, as plain Python (:func:`usvtrack.core.jit.python_twin`, so
+        nothing is compiled), on ``params`` (default :meth:`example`) in ``scenario`` (what
+        ``kernel_params`` reads), and check what it returns against the kind's signature and
+        the declared ``state_names`` and ``signal_names``. Raises :class:`ContractError`
+        naming the class and the kernel."""
+        if params is None or scenario is None:
+            if _example_scenario[0] is None:  # usvtrack.config sets it when it is imported
+                importlib.import_module("usvtrack.config")
+            params, scenario = _example_scenario[0](cls)
+        try:
+            kp = cls.kernel_params(params, scenario)
+        except Exception as exc:
+            raise ContractError(f"{cls.where()}: kernel_params raised {_error(exc)}") from None
+        cls._exercise(kp, params, scenario)
+
+    @classmethod
+    def _run(cls, role: str, *args: Any) -> Any:
+        """Kernel ``role`` on ``args``, as plain Python; an exception becomes a
+        :class:`ContractError` naming the class, the kernel and the line it came from."""
+        try:
+            with np.errstate(all="ignore"):  # compiled code wraps integers silently
+                return _jit().python_twin(cls.kernels[role])(*args)
+        except Exception as exc:
+            raise ContractError(f"{cls.where()}: kernel {role!r} raised {_error(exc)}") from None
+
+    @classmethod
+    def _expect(cls, role: str, value: Any, shape: Any, what: str) -> None:
+        """Refuse ``value`` unless its structure is ``shape`` (:func:`_shape`)."""
+        if _shape(value, arrays=True) != shape:
+            raise ContractError(f"{cls.where()}: kernel {role!r} returned {_show(value)}; "
+                                f"its contract: {what}")
+
+    @classmethod
+    def _numbers(cls, role: str, value: Any, n: int, what: str) -> None:
+        """Refuse ``value`` unless it is a tuple of ``n`` numbers."""
+        cls._expect(role, value, ("n",) * n, f"{what}, {n} numbers")
+
+    @classmethod
+    def _names(cls, role: str, value: Any, names: tuple[str, ...], declared: str) -> None:
+        """Refuse ``value`` unless it holds one number per name of ``declared``."""
+        if not (isinstance(value, tuple) and all(_is_number(v) for v in value)):
+            cls._numbers(role, value, len(names), declared)
+        if len(value) != len(names):
+            raise ContractError(
+                f"{cls.where()}: kernel {role!r} returns {len(value)} {declared.split('_')[0]}"
+                f" values, but {declared} declares {len(names)}"
+                f" ({', '.join(names) or 'none'})")
+
+    @classmethod
+    def _exercise(cls, kp: Any, params: Params, scenario: Any) -> None:
+        """Call every kernel once on kernel parameters ``kp`` and check the results (one
+        method per kind)."""
+        raise NotImplementedError
+
+    @classmethod
     def check(cls) -> None:
         """Raise ``TypeError`` if the class does not fulfil its kind's contract."""
         where = f"{cls.__module__}.{cls.__qualname__}"
@@ -81,6 +212,13 @@ class Component:
             if not hasattr(fn, "py_func"):
                 raise TypeError(f"{where}: kernel {role!r} must be compiled with "
                                 "usvtrack's @kernel (numba)")
+
+
+def _error(exc: Exception) -> str:
+    """``ExcType: message (at file:line)`` of the innermost frame of ``exc``."""
+    tb = traceback.extract_tb(exc.__traceback__)
+    at = f" (at {tb[-1].filename}:{tb[-1].lineno})" if tb else ""
+    return f"{type(exc).__name__}: {exc}{at}"
 
 
 def component_of(params: Params) -> type[Component]:
@@ -129,10 +267,15 @@ class Vessel(Component):
         """Vessel derivative ``f(t, state, input, params) -> state_dot`` (NumPy in and out);
         ``current`` is the earth-frame ``(V_cx, V_cy)``."""
         x = [float(v) for v in state]
-        return np.array(cls.kernels["rhs"](np.cos(x[2]), np.sin(x[2]), (x[3], x[4], x[5]),
+        return np.array(cls.kernel("rhs")(np.cos(x[2]), np.sin(x[2]), (x[3], x[4], x[5]),
                                            tuple(float(f) for f in forces),
                                            tuple(float(v) for v in current),
-                                           params.kernel_params()))
+                                           cls.kernel_params(params, None)))
+
+    @classmethod
+    def _exercise(cls, kp, params, scenario) -> None:
+        d = cls._run("rhs", 1.0, 0.0, (0.1, 0.01, 0.01), (0.1, 0.0, 0.01), (0.0, 0.0), kp)
+        cls._numbers("rhs", d, 6, "rhs -> (x_dot, y_dot, psi_dot, u_dot, v_dot, r_dot)")
 
     @classmethod
     def kinetic_energy(cls, nu: np.ndarray, params: Params) -> np.ndarray:
@@ -159,7 +302,16 @@ class Reference(Component):
     @classmethod
     def initial(cls, params: Params) -> tuple[float, float, float]:
         """η_d(0)."""
-        return tuple(float(v) for v in cls.kernels["init"](params.kernel_params()))
+        return tuple(float(v) for v in cls.kernel("init")(cls.kernel_params(params, None)))
+
+    @classmethod
+    def _exercise(cls, kp, params, scenario) -> None:
+        e = cls._run("init", kp)
+        cls._numbers("init", e, 3, "init -> eta_d(0) = (x_d, y_d, psi_d)")
+        g = cls._run("rhs", 0.0, math.cos(e[2]), math.sin(e[2]), e, kp)
+        cls._numbers("rhs", g, 3, "rhs -> eta_d_dot")
+        o = cls._run("output", 0.0, e, kp)
+        cls._numbers("output", o, 6, "output -> (x_d, y_d, psi_d, xd_dot, yd_dot, psi_d_dot)")
 
 
 class Disturbance(Component):
@@ -176,6 +328,22 @@ class Disturbance(Component):
     roles = ("init", "update", "stages")
     signal_names = ("tau_wu", "tau_wv", "tau_wr")
 
+    @classmethod
+    def _exercise(cls, kp, params, scenario) -> None:
+        Ts = float(scenario.simulation.Ts)
+        st = cls._run("init", kp)
+        cls._names("init", st, cls.state_names, "state_names")
+        cls._names("update", cls._run("update", 0.0, Ts, st, kp), cls.state_names,
+                   "state_names")
+        w = cls._run("stages", 0.0, Ts, st, kp)
+        if len(cls.signal_names) not in (3, 5):
+            raise ContractError(f"{cls.where()}: signal_names must be the 3 forces "
+                                "(tau_wu, tau_wv, tau_wr) or the forces and the current "
+                                f"(V_cx, V_cy), not {len(cls.signal_names)} names")
+        n = len(cls.signal_names)
+        cls._expect("stages", w, (("n",) * n,) * 3,
+                    f"stages -> (w(t), w(t + h/2), w(t + h)), each {n} numbers (signal_names)")
+
 
 class Actuator(Component):
     """What happens to the commands before the quantizers (saturation, …).
@@ -187,6 +355,14 @@ class Actuator(Component):
     kind = "actuator"
     roles = ("init", "step")
 
+    @classmethod
+    def _exercise(cls, kp, params, scenario) -> None:
+        st = cls._run("init", kp)
+        out = cls._run("step", 0.1, 0.01, st, kp)
+        cls._expect("step", out, ("n", "n", "n", "n", _shape(st)),
+                    "step -> (tau_u, tau_r, saturated_u, saturated_r, state), the state as init "
+                    f"returns it ({_show(st)})")
+
 
 class Quantizer(Component):
     """The link of one channel to its thruster.
@@ -196,6 +372,13 @@ class Quantizer(Component):
 
     kind = "quantizer"
     roles = ("init", "step")
+
+    @classmethod
+    def _exercise(cls, kp, params, scenario) -> None:
+        st = cls._run("init", kp)
+        out = cls._run("step", 0.1, st, kp)
+        cls._expect("step", out, ("n", _shape(st)),
+                    f"step -> (Q(tau), state), the state as init returns it ({_show(st)})")
 
 
 class Link(Component):
@@ -211,6 +394,17 @@ class Link(Component):
     kind = "link"
     roles = ("init", "step")
 
+    @classmethod
+    def _exercise(cls, kp, params, scenario) -> None:
+        st = cls._run("init", kp)
+        out = cls._run("step", 0, 0.1, 0.01, True, st, kp)
+        if isinstance(out, tuple) and len(out) == 4:
+            cls._names("step", out[2], cls.signal_names, "signal_names")
+        cls._expect("step", out, ("n", "n", ("n",) * len(cls.signal_names),
+                                  _shape(st, arrays=True)),
+                    "step -> (R_u, R_r, signals, state), the state as init returns it "
+                    f"({_show(st)})")
+
 
 class Thruster(Component):
     """The thrusters: from the received ``(τ_u, τ_r)`` to the generalized forces ``(X, Y, N)``
@@ -223,6 +417,18 @@ class Thruster(Component):
 
     kind = "thruster"
     roles = ("init", "step")
+
+    @classmethod
+    def _exercise(cls, kp, params, scenario) -> None:
+        st = cls._run("init", kp)
+        cls._names("init", st, cls.state_names, "state_names")
+        out = cls._run("step", float(scenario.simulation.Ts), 0.1, 0.01, st, kp)
+        if isinstance(out, tuple) and len(out) == 7:
+            cls._names("step", out[5], cls.signal_names, "signal_names")
+            cls._names("step", out[6], cls.state_names, "state_names")
+        cls._expect("step", out, ("n",) * 5 + (("n",) * len(cls.signal_names),
+                                              ("n",) * len(cls.state_names)),
+                    "step -> (X, Y, N, saturated_u, saturated_r, signals, state)")
 
     @classmethod
     def nominal_command(cls, params: Params) -> tuple[float, float]:
@@ -272,6 +478,32 @@ class Controller(Component):
         return scenario.component("vessel").nominal(scenario.vessel)
 
     @classmethod
+    def _exercise(cls, kp, params, scenario) -> None:
+        i = scenario.initial
+        eta_nu = tuple(float(v) for v in (i.x, i.y, i.psi, i.u, i.v, i.r))
+        ref_comp = scenario.component("reference")
+        pr = ref_comp.kernel_params(scenario.reference, scenario)
+        twin = _jit().python_twin
+        ref = tuple(twin(ref_comp.kernels["output"])(0.0, twin(ref_comp.kernels["init"])(pr), pr))
+        x_e, y_e = ref[0] - eta_nu[0], ref[1] - eta_nu[1]
+        b0 = float(scenario.performance.b0)
+        track = (x_e, y_e, math.hypot(x_e, y_e), b0, 0.0)
+        pm = cls.nominal(params, scenario)
+        out = cls._run("init", 0.0, eta_nu, ref, track, pm, kp)
+        if isinstance(out, tuple) and len(out) == 3:
+            cls._names("init", out[2], cls.state_names, "state_names")
+        cls._expect("init", out, ("n", "n", ("n",) * len(cls.state_names)),
+                    "init -> (status, detail, state)")
+        Ts = float(scenario.simulation.Ts)
+        step = cls._run("step", 0.0, Ts, eta_nu, ref, track, out[2], pm, kp)
+        if isinstance(step, tuple) and len(step) == 6:
+            cls._names("step", step[4], cls.signal_names, "signal_names")
+            cls._names("step", step[5], cls.state_names, "state_names")
+        cls._expect("step", step, ("n",) * 4 + (("n",) * len(cls.signal_names),
+                                              ("n",) * len(cls.state_names)),
+                    "step -> (status, detail, tau_u, tau_r, signals, next_state)")
+
+    @classmethod
     def diagnose(cls, detail: int, at: str, sig: dict[str, float], config: Any) -> str | None:
         """The message for one of this controller's own failure details (None: generic)."""
         return None
@@ -286,6 +518,13 @@ KINDS: tuple[type[Component], ...] = (Vessel, Reference, Disturbance, Actuator, 
                                       Thruster, Controller)
 
 
+def _in_package(cls: type) -> bool:
+    """Whether ``cls`` is one of the package's own components."""
+    module = importlib.import_module(cls.__module__)
+    path = getattr(module, "__file__", None)
+    return bool(path) and Path(path).resolve().is_relative_to(PACKAGE_ROOT)
+
+
 class Registry:
     """The components of one kind by name: built-ins, entry points, ``"module:Class"``."""
 
@@ -298,16 +537,20 @@ class Registry:
         self._plugins: dict[str, type[Component]] | None = None
 
     def add(self, cls: type[Component]) -> type[Component]:
-        """Register a component class (usable as a decorator)."""
-        self._claim(cls)
+        """Register a component class (usable as a decorator). A class from outside the package
+        has its contract checked now (:meth:`Component.check_contract`); the package's own are
+        checked when a loop first assembles them, and by the test suite."""
+        self._claim(cls, contract=not _in_package(cls))
         self._builtin[cls.name] = cls
         return cls
 
-    def _claim(self, cls: type[Component]) -> None:
+    def _claim(self, cls: type[Component], contract: bool = True) -> None:
         if not (isinstance(cls, type) and issubclass(cls, self.base)):
             raise TypeError(f"{cls!r} is not a {self.kind} component "
                             f"(subclass usvtrack.{self.base.__name__})")
         cls.check()
+        if contract:
+            cls.check_contract()
         owner = vars(cls.params_class).get("component")
         if owner is not None and owner is not cls:
             raise TypeError(f"{cls.params_class.__name__} already belongs to {owner.__name__}")
@@ -324,7 +567,10 @@ class Registry:
                     raise ConfigError(f"entry point {ep.name}", ep.value,
                                       f"cannot be loaded: {exc}") from None
                 if isinstance(cls, type) and issubclass(cls, self.base):
-                    self._claim(cls)
+                    try:
+                        self._claim(cls)
+                    except TypeError as exc:
+                        raise ConfigError(f"entry point {ep.name}", ep.value, str(exc)) from None
                     found[ep.name] = cls
             self._plugins = found
         return self._plugins

@@ -26,17 +26,22 @@ import functools
 import hashlib
 import math
 import os
+import sys
 import tempfile
+import threading
 import types as types_
 from pathlib import Path
 
 import numba
 import numpy as np
 from numba import njit, types
+from numba.core import event
 from numba.extending import overload
 
-__all__ = ["kernel", "inlined", "cache_dir", "source_hash", "all_finite", "store", "current_of",
-           "unflatten", "load", "save", "n_numbers", "write_once", "PACKAGE_ROOT"]
+__all__ = ["kernel", "inlined", "python_twin", "python_of", "python_version", "jit_disabled",
+           "NO_JIT_ENV", "describe", "python_module", "quiet", "cache_dir", "source_hash",
+           "all_finite", "store", "current_of", "unflatten", "load", "save", "n_numbers",
+           "write_once", "PACKAGE_ROOT"]
 
 #: the ``usvtrack`` package directory
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
@@ -122,8 +127,17 @@ _set_llvm_options()
 
 #: every kernel that is not a leaf (``@kernel(leaf=True)``): id(dispatcher) -> dispatcher
 _KERNELS: dict[int, object] = {}
+#: every kernel, leaves included: id(dispatcher) -> dispatcher
+_ALL: dict[int, object] = {}
 #: the inlined twin of each kernel, made on demand (:func:`inlined`)
 _TWINS: dict[int, object] = {}
+#: the plain-Python twin of each kernel, made on demand (:func:`python_twin`)
+_PY_TWINS: dict[int, object] = {}
+#: Python stand-ins of what exists in compiled code only (numba intrinsics):
+#: id(object) -> function (:func:`python_version`)
+_STANDINS: dict[int, object] = {}
+#: the environment variable that runs every kernel as plain Python (:func:`jit_disabled`)
+NO_JIT_ENV = "USVTRACK_NO_JIT"
 
 
 def kernel(fn=None, *, leaf: bool = False):
@@ -135,6 +149,7 @@ def kernel(fn=None, *, leaf: bool = False):
         d = njit(cache=True, error_model="numpy", inline="never")(f)
         if not leaf:
             _KERNELS[id(d)] = d
+        _ALL[id(d)] = d
         return d
 
     return wrap if fn is None else wrap(fn)
@@ -175,6 +190,136 @@ def _twin_of(v):
             setattr(m, name, inlined(x) if id(x) in _KERNELS else x)
         return m
     return v
+
+
+#: what a generated module compiles, for the compile notice: module name -> description
+_WHAT: dict[str, str] = {}
+#: seconds a compilation runs before :class:`_CompileNotice` says so
+NOTICE_AFTER = 1.0
+#: set to 1 to have the compile notice printed when standard error is not a terminal too
+NOTICE_ENV = "USVTRACK_COMPILE_NOTICE"
+
+
+def describe(module: str, what: str) -> None:
+    """Name what the kernels of ``module`` are (a combination of components), for the line that
+    a compilation of them longer than :data:`NOTICE_AFTER` prints."""
+    _WHAT[module] = what
+
+
+class _CompileNotice(event.Listener):
+    """One line on standard error (a terminal, or :data:`NOTICE_ENV` = 1) when a compilation
+    runs longer than :data:`NOTICE_AFTER` seconds, naming what is compiled and where it is
+    cached; nested compilations (the callees) say nothing more."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.timer: threading.Timer | None = None
+
+    def on_start(self, ev) -> None:
+        self.depth += 1
+        if self.depth > 1 or not (sys.stderr.isatty() or os.environ.get(NOTICE_ENV) == "1"):
+            return
+        fn = ev.data["dispatcher"].py_func
+        what = _WHAT.get(fn.__module__, f"{fn.__module__}.{fn.__qualname__}")
+        self.timer = threading.Timer(NOTICE_AFTER, self._say, (what,))
+        self.timer.daemon = True
+        self.timer.start()
+
+    def on_end(self, ev) -> None:
+        self.depth -= 1
+        if self.depth == 0 and self.timer is not None:
+            self.timer.cancel()
+            self.timer = None
+
+    @staticmethod
+    def _say(what: str) -> None:
+        print(f"usvtrack: compiling {what} (once per combination and machine, cached in "
+              f"{CACHE_DIR}) ...", file=sys.stderr, flush=True)
+
+
+event.register("numba:compile", _CompileNotice())
+
+
+def jit_disabled() -> bool:
+    """True when kernels run as plain Python (``USVTRACK_NO_JIT=1``, ``usvtrack run
+    --no-jit``): the same functions, executed by the interpreter, so that an error is a Python
+    traceback ending in the kernel's own line. Read at every call, not at import."""
+    return os.environ.get(NO_JIT_ENV, "") not in ("", "0")
+
+
+def python_version(compiled_only):
+    """Declare the decorated function the Python stand-in of ``compiled_only`` (a numba
+    intrinsic), used by :func:`python_twin`."""
+    def wrap(f):
+        _STANDINS[id(compiled_only)] = f
+        return f
+
+    return wrap
+
+
+def python_twin(d):
+    """The plain-Python twin of kernel ``d``: its own Python function (the same code object,
+    so a traceback names the kernel's file and line) whose calls to other kernels, directly or
+    through a module's attribute, go to their Python twins in turn, and whose intrinsics go to
+    their stand-ins (:func:`python_version`). ``d`` itself if it is not a kernel."""
+    if id(d) in _STANDINS:
+        return _STANDINS[id(d)]
+    if id(d) not in _ALL:
+        return d
+    twin = _PY_TWINS.get(id(d))
+    if twin is None:
+        f = d.py_func
+        glob: dict = dict(f.__globals__)
+        cells = tuple(types_.CellType(python_of(c.cell_contents)) for c in f.__closure__ or ())
+        twin = types_.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, cells or None)
+        twin.__qualname__, twin.__module__, twin.__doc__ = (f.__qualname__, f.__module__,
+                                                            f.__doc__)
+        twin.__wrapped__ = d
+        _PY_TWINS[id(d)] = twin  # before the globals: kernels that call each other
+        for name, v in f.__globals__.items():
+            glob[name] = python_of(v)
+    return twin
+
+
+#: the Python view of each module that holds kernels (:func:`python_of`)
+_PY_MODULES: dict[int, types_.ModuleType] = {}
+
+
+def python_of(v):
+    """``v`` with kernels swapped for their Python twins: a kernel, an intrinsic with a
+    stand-in, or a module holding kernels (a copy of it whose kernels are Python twins);
+    anything else as it is."""
+    if id(v) in _ALL or id(v) in _STANDINS:
+        return python_twin(v)
+    if isinstance(v, types_.ModuleType) and any(id(x) in _ALL for x in vars(v).values()):
+        m = _PY_MODULES.get(id(v))
+        if m is None:
+            m = _PY_MODULES[id(v)] = types_.ModuleType(v.__name__)
+            for name, x in vars(v).items():
+                setattr(m, name, python_of(x) if id(x) in _ALL or id(x) in _STANDINS else x)
+        return m
+    return v
+
+
+def quiet(f):
+    """``f`` called under ``np.errstate(all="ignore")``: NumPy scalars in a kernel run as
+    Python warn where compiled code wraps an integer or gives inf/nan silently
+    (``error_model="numpy"``)."""
+    @functools.wraps(f)
+    def call(*args):
+        with np.errstate(all="ignore"):
+            return f(*args)
+
+    return call
+
+
+def python_module(mod: types_.ModuleType) -> types_.ModuleType:
+    """The Python view of a module of kernels (:func:`python_of`) whose kernels, called from
+    outside, run quietly (:func:`quiet`): what ``USVTRACK_NO_JIT=1`` gives its callers."""
+    view = types_.ModuleType(mod.__name__)
+    for name, x in vars(python_of(mod)).items():
+        setattr(view, name, quiet(x) if id(getattr(mod, name, None)) in _ALL else x)
+    return view
 
 
 def all_finite(values):  # pragma: no cover - replaced by the overload in compiled code
@@ -229,11 +374,40 @@ def _store(rec, row, off, values):
     return impl
 
 
-def unflatten(proto, row, off):  # pragma: no cover - replaced by the overload in compiled code
+def _rebuilt(proto, read, count: list[int]):
+    """Python: a value of ``proto``'s structure with its ``j``-th number ``read(j)`` converted
+    to the type of ``proto``'s (bool, int, float); arrays are ``proto``'s own."""
+    if isinstance(proto, tuple):
+        return tuple(_rebuilt(p, read, count) for p in proto)
+    if isinstance(proto, np.ndarray):
+        return proto
+    x = read(count[0])
+    count[0] += 1
+    if isinstance(proto, (bool, np.bool_)):
+        return bool(x != 0.0)
+    if isinstance(proto, (int, np.integer)):
+        return int(x)
+    return float(x)
+
+
+def _numbers_of(value, out: list) -> list:
+    """Python: the numbers of a nested tuple, depth first, arrays skipped."""
+    if isinstance(value, tuple):
+        for v in value:
+            _numbers_of(v, out)
+    elif not isinstance(value, np.ndarray):
+        out.append(value)
+    return out
+
+
+def unflatten(proto, row, off):
     """A value of ``proto``'s structure (nested tuples of numbers and arrays) with its numbers
     read from ``row[off:]`` in :func:`usvtrack.sim.flat.flatten` order; arrays are ``proto``'s
-    own. Returns ``(value, next offset)``."""
-    raise NotImplementedError("unflatten runs in compiled code only")
+    own. Returns ``(value, next offset)``. (Compiled code uses the overload; this is the plain
+    Python version.)"""
+    count = [0]
+    value = _rebuilt(proto, lambda j: row[off + j], count)
+    return value, off + count[0]
 
 
 def _rebuild(ty, expr: str, count: list[int], read: str) -> str:
@@ -266,13 +440,13 @@ def _unflatten(proto, row, off):
     return _compiled(f"def impl(proto, row, off):\n    return {body}, off + {count[0]}\n")
 
 
-def load(proto, A, j, W):  # pragma: no cover - replaced by the overload in compiled code
+def load(proto, A, j, W):
     """Vehicle ``j``'s value of ``proto``'s structure from the block array ``A``, a structure
     of arrays: number ``q`` of vehicle ``j`` is ``A[q·W + j]``, ``W`` vehicles a row (both
     unsigned). Arrays are ``proto``'s own. So a loop over vehicles reads each number of
     consecutive vehicles from consecutive addresses, which LLVM turns into SIMD loads
     (docs/speed.md)."""
-    raise NotImplementedError("load runs in compiled code only")
+    return _rebuilt(proto, lambda q: A[int(j) + q * int(W)], [0])
 
 
 @overload(load)
@@ -293,10 +467,11 @@ def _numbers(ty, expr: str, out: list[str], arrays: bool = False) -> None:
         raise TypeError(f"a block's state holds numbers only, not {ty}")
 
 
-def save(A, j, W, value):  # pragma: no cover - replaced by the overload in compiled code
+def save(A, j, W, value):
     """Write the numbers of ``value`` (nested tuples of numbers) as vehicle ``j``'s in the
     block array ``A`` (layout of :func:`load`, its inverse)."""
-    raise NotImplementedError("save runs in compiled code only")
+    for q, x in enumerate(_numbers_of(value, [])):
+        A[int(j) + q * int(W)] = x
 
 
 @overload(save)
@@ -307,10 +482,10 @@ def _save(A, j, W, value):
     return _compiled(f"def impl(A, j, W, value):\n{body}    return None\n")
 
 
-def n_numbers(value):  # pragma: no cover - replaced by the overload in compiled code
+def n_numbers(value):
     """How many numbers ``value`` holds, arrays not counted: what :func:`save` writes and
     :func:`load` reads (a constant of the compiled code)."""
-    raise NotImplementedError("n_numbers runs in compiled code only")
+    return len(_numbers_of(value, []))
 
 
 @overload(n_numbers)

@@ -32,13 +32,14 @@ polynomial on ``|r| <= ln2/2``, whose truncation error is below 2^-60.
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from .jit import kernel
+from .jit import kernel, python_version
 
 __all__ = ["exp", "log", "cos_sin", "sin", "cos", "tan", "atan2", "sqrt", "hypot", "TRIG_MAX"]
 
@@ -78,6 +79,25 @@ def _sqrt(typingctx, x):
         return builder.call(fn, [v])
 
     return sig, codegen
+
+
+@python_version(_f64)
+def _f64_py(bits):
+    """Python: :func:`_f64` (the int64 taken modulo 2^64, as compiled code wraps it)."""
+    return struct.unpack("<d", struct.pack("<Q", int(bits) & 0xFFFFFFFFFFFFFFFF))[0]
+
+
+@python_version(_bits)
+def _bits_py(x):
+    """Python: :func:`_bits`."""
+    return struct.unpack("<q", struct.pack("<d", float(x)))[0]
+
+
+@python_version(_sqrt)
+def _sqrt_py(x):
+    """Python: :func:`_sqrt` (NaN below 0, as the instruction gives, where math.sqrt raises)."""
+    x = float(x)
+    return math.sqrt(x) if x >= 0.0 else math.nan
 
 
 @kernel(leaf=True)

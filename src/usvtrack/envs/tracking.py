@@ -3,8 +3,10 @@
 The scenario's vessel, reference, disturbance, actuator and quantizers are the world; the agent
 takes the controller's place. One :meth:`TrackingEnv.step` holds the agent's command over
 ``frame_skip`` control samples inside the scenario's compiled loop (:func:`env_advance` in
-``usvtrack/sim/loop.py``: the same actuator, quantizer and RK4 kernels as
-:func:`usvtrack.simulate`), so no Python runs per sample or per RK4 stage.
+``usvtrack/sim/loop.py``: the sample of :func:`usvtrack.simulate` — its verdicts, actuator,
+quantizers, link, thrusters and RK4 step — with the agent in the controller's place), so no
+Python runs per sample or per RK4 stage, and an episode ends with the status a run of the same
+commands would (``pp_violated``, ``infeasible`` with the forces at their limits, ``diverged``).
 
 Action: ``(τ_u, τ_r)`` scaled to ``[−1, 1]`` by ``tau_u_max``, ``tau_r_max`` (choose powers of two
 and the scaling is exact). Observation (:data:`OBSERVATION_NAMES`): the position error in the
@@ -28,8 +30,7 @@ from gymnasium import spaces
 
 from ..config import Scenario, load_config
 from ..core.status import Status
-from ..sim.compose import loop_module
-from ..sim.simulate import kernel_args
+from ..sim.machine import LoopMachine
 
 __all__ = ["TrackingEnv", "TrackingVectorEnv", "RewardWeights", "InitialDistribution",
            "OBSERVATION_NAMES"]
@@ -107,40 +108,30 @@ class TrackingEnv(gym.Env):
         self.initial = initial
         self.weights = reward
         self.stop_at_bound = bool(stop_at_bound)
-        self._loop = loop_module(self.scenario)
-        self._args = kernel_args(self.scenario)
+        self.machine = LoopMachine(self.scenario, stop_at_bound=self.stop_at_bound)
+        self._loop = self.machine.loop
+        self._args = self.machine.args
         self.Ts = self._args.Ts
         self.N = self._args.N
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(OBSERVATION_NAMES),),
                                             dtype=np.float64)
-        self._state: Any = None
-        self._k = 0
-        self._Q = (0.0, 0.0)
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode (reproducible: the same seed gives the same initial state)."""
         super().reset(seed=seed)
-        eta_nu0 = self._draw_initial()
-        a = self._args
-        self._state = self._loop.env_init(eta_nu0, a.pr, a.pd, a.pa, a.pqu, a.pqr, a.pl, a.pt)
-        self._k = 0
-        self._Q = (0.0, 0.0)
+        self.machine.reset(self._draw_initial())
         obs, R_n = self._observe()
         return obs, self._info(Status.OK, 0, (0, 0))
 
     def step(self, action):
         """Hold the scaled action over ``frame_skip`` samples."""
-        if self._state is None:
+        if self.machine.state is None:
             raise RuntimeError("call reset() before step()")
         a_u, a_r = (float(np.clip(x, -1.0, 1.0)) for x in np.asarray(action, dtype=float))
-        tau_u, tau_r = a_u * self.limits[0], a_r * self.limits[1]
-        A = self._args
-        (self._k, self._state, status, _detail, self._Q, trans, _effort, _sat) = (
-            self._loop.env_advance(self._k, self.frame_skip, self._state, tau_u, tau_r, self._Q,
-                                   A.pv, A.pr, A.pd, A.pa, A.pqu, A.pqr, A.pl, A.pt, A.pf,
-                                   A.Ts, A.N, A.bound, self.stop_at_bound))
+        held = self.machine.hold(a_u * self.limits[0], a_r * self.limits[1], self.frame_skip)
+        status, trans = int(held.status), held.transmissions
         obs, _R_n = self._observe()
         obs, reward, terminated, finite = _outcome(obs, status, (a_u, a_r), trans, self.weights)
         truncated = not terminated and self._k >= self.N
@@ -169,6 +160,14 @@ class TrackingEnv(gym.Env):
     def _info(self, status: Status, k: int, trans) -> dict[str, Any]:
         return {"t": k * self.Ts, "state": np.array(self._state[0]), "status": status.label,
                 "transmissions": trans}
+
+    @property
+    def _state(self) -> Any:
+        return self.machine.state
+
+    @property
+    def _k(self) -> int:
+        return self.machine.k
 
     @property
     def state(self) -> np.ndarray:
@@ -223,7 +222,6 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         self._List = List
         self._states = None
         self._ks = np.zeros(self.num_envs, dtype=np.int64)
-        self._Q = np.zeros((self.num_envs, 2))
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._obs = np.zeros((self.num_envs, len(OBSERVATION_NAMES)))
 
@@ -231,7 +229,6 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         env = self.envs[i]
         self._states[i] = env._state
         self._ks[i] = env._k
-        self._Q[i] = env._Q
         self._obs[i] = env._observe()[0]
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
@@ -253,8 +250,8 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         status = np.zeros(self.num_envs, dtype=np.int64)
         trans = np.zeros((self.num_envs, 2), dtype=np.int64)
         A = e._args
-        e._loop.env_advance_many(self._ks, e.frame_skip, self._states, taus, self._Q, A.pv,
-                                 A.pr, A.pd, A.pa, A.pqu, A.pqr, A.pl, A.pt, A.pf, A.Ts, A.N,
+        e._loop.env_advance_many(self._ks, e.frame_skip, self._states, taus, A.pv, A.pr, A.pd,
+                                 A.pa, A.pqu, A.pqr, A.pl, A.pt, A.pf, A.Ts, A.N, A.k_win,
                                  A.bound, e.stop_at_bound, self._obs, status, trans)
         w = e.weights
         finite = np.isfinite(self._obs).all(axis=1)

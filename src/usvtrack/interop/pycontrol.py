@@ -56,8 +56,8 @@ def to_nlsys(model: Scenario | Params | str, name: str | None = None) -> Any:
     comp = component_of(params)
     if not issubclass(comp, Vessel):
         raise TypeError(f"{type(params).__name__} is not a vessel's parameters")
-    rhs = comp.kernels["rhs"]
-    p = params.kernel_params()
+    rhs = comp.kernel("rhs")
+    p = comp.kernel_params(params, model if isinstance(model, Scenario) else None)
 
     def updfcn(t, x, u, _params=None):
         psi = float(x[2])

@@ -20,7 +20,16 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from ..core.jit import CACHE_DIR, PACKAGE_ROOT, source_hash, write_once
+from ..core.jit import (
+    CACHE_DIR,
+    PACKAGE_ROOT,
+    describe,
+    jit_disabled,
+    python_module,
+    source_hash,
+    write_once,
+)
+from ..core.params import ConfigError
 
 __all__ = ["bindings", "loop_module", "ROLES"]
 
@@ -50,6 +59,8 @@ _SLOTS = tuple(dict.fromkeys(slot for slot, _ in ROLES.values()))
 _BLOCK = re.compile(r"# <components>\n.*?# </components>\n", re.S)
 _TEMPLATE = Path(__file__).with_name("loop.py")
 _loaded: dict[str, ModuleType] = {}
+#: the component classes whose contracts this process has checked
+_checked: set[type] = set()
 #: the loop of each combination of component classes seen by this process
 _by_components: dict[tuple, ModuleType] = {}
 
@@ -93,13 +104,37 @@ def _source(binds) -> str:
     return new
 
 
+def check_components(scenario: Any) -> None:
+    """Check the contract of each of the scenario's components not checked yet in this process
+    (:meth:`usvtrack.core.component.Component.check_contract`, on the scenario's own
+    parameters): a component that breaks its declarations is refused, by name, before
+    anything is compiled or run. Raises ConfigError at the slot's selecting key."""
+    for slot in _SLOTS:
+        comp = scenario.component(slot)
+        if comp in _checked:
+            continue
+        try:
+            comp.check_contract(getattr(scenario, slot), scenario)
+        except TypeError as exc:
+            table = slot.replace("_", ".") if slot.startswith("quantizer") else slot
+            raise ConfigError(f"{table}", scenario.component_name(slot),
+                              f"breaks its contract: {exc}") from None
+        _checked.add(comp)
+
+
 def loop_module(scenario: Any) -> ModuleType:
-    """The compiled loop of the scenario's combination of components (imported once)."""
+    """The compiled loop of the scenario's combination of components (imported once, its
+    components' contracts checked first: :func:`check_components`); with
+    ``USVTRACK_NO_JIT=1`` (:func:`usvtrack.core.jit.jit_disabled`) the same module with every
+    kernel as plain Python."""
     comps = tuple(scenario.component(slot) for slot in _SLOTS)
     mod = _by_components.get(comps)
     if mod is None:
+        check_components(scenario)
         mod = _by_components[comps] = _load(bindings(scenario))
-    return mod
+        describe(mod.__name__, "the loop of " + ", ".join(
+            f"{slot} {scenario.component_name(slot)}" for slot in _SLOTS))
+    return python_module(mod) if jit_disabled() else mod
 
 
 def _load(binds) -> ModuleType:

@@ -295,17 +295,12 @@ def _flush(chat, i, done):
 
 
 @kernel
-def _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged, streak, sat_need,
-           stop_at_bound):
-    """The controller's verdict on the sample: ``(status, detail, judged, done)``, ``done``
-    the chatter window the sample completed (:func:`_chatter`); a status other than OK ends
-    the run. A bound crossing is a blow-up (``D_JUMP``) or, with the forces at their limits
-    for ``sat_need`` samples, infeasible (``D_SATURATED``)."""
-    max_rn, R_n_prev, tu_prev, tr_prev, win = judged
-    done = (-1, win[2], win[3])
+def _verdict(track, st, det, eta_nu, ref, R_n_prev, streak, sat_need, stop_at_bound):
+    """The verdict on the state at a sample, given the controller's ``(st, det)``: the bound
+    reached (R_n of (16) ≥ 1, for a law that enforces it) ends the run, as a blow-up
+    (``D_JUMP``) or, with the forces at their limits for ``sat_need`` samples, as infeasible
+    (``D_SATURATED``)."""
     R_n = track[2] / track[3]  # (16)
-    if R_n > max_rn:
-        max_rn = R_n
     if st == OK and stop_at_bound and not R_n < 1.0:
         st = PP_VIOLATED
         det = D_RN
@@ -315,6 +310,21 @@ def _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged, streak, sat_
     elif st == PP_VIOLATED and streak >= sat_need:
         st = INFEASIBLE  # the bound lost with the forces at their limits
         det = D_SATURATED
+    return st, det
+
+
+@kernel
+def _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged, streak, sat_need,
+           stop_at_bound):
+    """The verdict on the sample (:func:`_verdict`, then a non-finite command):
+    ``(status, detail, judged, done)``, ``done`` the chatter window the sample completed
+    (:func:`_chatter`); a status other than OK ends the run."""
+    max_rn, R_n_prev, tu_prev, tr_prev, win = judged
+    done = (-1, win[2], win[3])
+    R_n = track[2] / track[3]  # (16)
+    if R_n > max_rn:
+        max_rn = R_n
+    st, det = _verdict(track, st, det, eta_nu, ref, R_n_prev, streak, sat_need, stop_at_bound)
     if st == OK and not (math.isfinite(tau_u) and math.isfinite(tau_r)):
         st = DIVERGED
         det = D_TAU
@@ -388,11 +398,50 @@ def _score(k, t, Ts, N, k_win, R_e, tau, scores, pf):
 
 
 @kernel
+def _act(k, Ts, N, k_win, sat_need, stop_at_bound, bound, ctl, parts, books, pa, pqu, pqr, pl,
+         pt, pf):
+    """The sample after the controller (``ctl``, what :func:`_control` returns): the verdicts
+    on the state and on the command (:func:`_judge`), the actuator and its limit
+    (:func:`_limit_verdict`), quantizers, link and thrusters (:func:`_transmit`) and the
+    accounts (:func:`_score`). ``parts = (actuator, quantizer u, quantizer r, link,
+    thrusters)`` states, ``books = (judged, sent, scores)`` (:func:`_books`). Returns ``(status,
+    detail, tau, (Q(τ_u), Q(τ_r)), link signals, thruster signals, parts, books, done)``,
+    ``tau = (X, Y, N)`` the forces held over the sample, ``done`` the chatter window it
+    completed. A sample whose verdict ends the run keeps ``parts`` and the send and score
+    accounts as they were (its channel values are computed and not used)."""
+    ref, eta_nu, track, st, det, tau_u, tau_r, _sig, _cs = ctl
+    acs, qs_u, qs_r, ls, ts = parts
+    judged, sent, scores = books
+    st, det, judged, done = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged,
+                                   sent[6], sat_need, stop_at_bound)
+    tu, tr, su, sr, acs_next = actuator_step(tau_u, tau_r, acs, pa)
+    if st == OK:
+        st, det = _limit_verdict(tu, tr, bound, sent[6], sat_need, track[2] / track[3])
+    tau, Q, lsig, tsig, qs_u_next, qs_r_next, ls_next, ts_next, sent_next = _transmit(
+        k, Ts, tu, tr, su, sr, qs_u, qs_r, ls, ts, sent, pqu, pqr, pl, pt)
+    if st != OK:
+        return st, det, (0.0, 0.0, 0.0), Q, lsig, tsig, parts, (judged, sent, scores), done
+    scores = _score(k, k * Ts, Ts, N, k_win, track[2], tau, scores, pf)
+    return (st, det, tau, Q, lsig, tsig, (acs_next, qs_u_next, qs_r_next, ls_next, ts_next),
+            (judged, sent_next, scores), done)
+
+
+@kernel
 def _advance(t, Ts, xs, ds, tau, w, cs_next, pv, pr, pd, bound):
     """The step to the next sample: ``(xs, ds, D_NONE or what went wrong)``."""
     xs = rk4_step(t, Ts, xs, tau, w, pv, pr)
     ds = disturbance_update(t, Ts, ds, pd)
     return xs, ds, _state_trouble(xs, cs_next, bound)
+
+
+@kernel
+def _hold(t, Ts, xs, ds, tau, cs_next, pv, pr, pd, bound):
+    """The hold over ``[t, t + Ts]``: the disturbance at the RK4 stage times and the step
+    (:func:`_advance`) with the forces ``tau`` held: ``(w, xs, ds, D_NONE or what went
+    wrong)``."""
+    w = disturbance_stages(t, Ts, ds, pd)
+    xs, ds, det = _advance(t, Ts, xs, ds, tau, w, cs_next, pv, pr, pd, bound)
+    return w, xs, ds, det
 
 
 @kernel
@@ -446,33 +495,30 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
     field]``); returns the number of rows."""
     xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts = _start(eta_nu0, pr, pd, pa, pqu, pqr,
                                                                  pl, pt, pc, pm, pf)
-    judged, sent, scores = _books()
+    parts = (acs, qs_u, qs_r, ls, ts)
+    books = _books()
     sat_need = max(1, int(round(SAT_WINDOW / Ts)))
     chat4 = chat.reshape((1,) + chat.shape)
     rows = 0
     for k in range(N + 1):
         t = k * Ts
         t_end = t
-        ref, eta_nu, track, st, det, tau_u, tau_r, sig, cs_next = _control(t, Ts, xs, cs, pr, pf,
-                                                                           pm, pc)
-        st, det, judged, done = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged,
-                                       sent[6], sat_need, stop_at_bound)
+        ctl = _control(t, Ts, xs, cs, pr, pf, pm, pc)
+        ref, eta_nu, track, _st, _det, tau_u, tau_r, sig, cs_next = ctl
+        ts_k = parts[4]
+        st, det, tau, Q, lsig, tsig, parts, books, done = _act(
+            k, Ts, N, k_win, sat_need, stop_at_bound, bound, ctl, parts, books, pa, pqu, pqr, pl,
+            pt, pf)
         if done[0] >= 0:
             _flush(chat4, 0, done)
         if st != OK:
             status, detail = st, det
             break
-        tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
-        st, det = _limit_verdict(tu, tr, bound, sent[6], sat_need, track[2] / track[3])
-        if st != OK:
-            status, detail = st, det
-            break
-        ts_k = ts
-        tau, Q, lsig, tsig, qs_u, qs_r, ls, ts, sent = _transmit(k, Ts, tu, tr, su, sr, qs_u,
-                                                                 qs_r, ls, ts, sent, pqu, pqr,
-                                                                 pl, pt)
-        scores = _score(k, t, Ts, N, k_win, track[2], tau, scores, pf)
-        w = disturbance_stages(t, Ts, ds, pd)
+        if k < N:
+            w, xs_next, ds_next, det = _hold(t, Ts, xs, ds, tau, cs_next, pv, pr, pd, bound)
+        else:  # the last sample is recorded, not held
+            w = disturbance_stages(t, Ts, ds, pd)
+            xs_next, ds_next, det = xs, ds, D_NONE
         if k % log_every == 0:
             rec[rows, 0] = t
             o = store(rec, rows, 1, eta_nu)
@@ -490,12 +536,12 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
             rows += 1
         if k == N:
             break
-        xs, ds, det = _advance(t, Ts, xs, ds, tau, w, cs_next, pv, pr, pd, bound)
         if det != D_NONE:
             status, detail = DIVERGED, det
             t_end = t + Ts
             break
-        cs = cs_next
+        xs, ds, cs = xs_next, ds_next, cs_next
+    judged, sent, scores = books
     _finish(status, detail, t_end, judged, sent, scores, track, sig, tau_u, tau_r, eta_nu, ref,
             info, last_sig, chat4, 0)
     info[I_ROWS] = rows
@@ -581,8 +627,7 @@ def _move(src, dst, B, rows, o_r, o_c):
 
 #: the twins numba inlines into run_block's SIMD loops (:func:`usvtrack.core.jit.inlined`)
 _control_lanes = inlined(_control)
-_stages_lanes = inlined(disturbance_stages)
-_advance_lanes = inlined(_advance)
+_hold_lanes = inlined(_hold)
 _regions_lanes = inlined(_regions)
 
 
@@ -611,8 +656,7 @@ def _steps(m, B, proto, x0, r0, c0, Ts):
         cs_next = load(c0, B, j + o_c * W, W)[8]
         tau, _stop, _det = load(_S0, B, j + o_s * W, W)
         t = B[j + o_k * W] * Ts
-        w = _stages_lanes(t, Ts, ds, a[3])
-        xs, ds, det = _advance_lanes(t, Ts, xs, ds, tau, w, cs_next, a[1], a[2], a[3], a[12])
+        _w, xs, ds, det = _hold_lanes(t, Ts, xs, ds, tau, cs_next, a[1], a[2], a[3], a[12])
         save(B, j + o_x * W, W, (xs, cs_next, ds))
         save(B, j + (o_s + np.uint64(n_numbers(_S0[:2]))) * W, W, det)  # S's last number
 
@@ -655,26 +699,17 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
         _controllers(m, B, proto, x0, r0, c0, Ts)  # SIMD lanes
         for j in range(m):  # judgement, actuator, channel, thrusters: one by one
             a = load(proto, B, j, W)
-            (acs, qs_u, qs_r, ls, ts), (judged, sent, scores), (status, detail) = load(
-                r0, B, _at_r(j, o_r, o_c), one)
-            ref, eta_nu, track, st, det, tau_u, tau_r, _sig, _cs = load(c0, B, j + o_c * W, W)
+            parts, books, (status, detail) = load(r0, B, _at_r(j, o_r, o_c), one)
+            ctl = load(c0, B, j + o_c * W, W)
             k = int(B[j + o_k * W])
-            st, det, judged, done = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref,
-                                           judged, sent[6], sat_need, a[13])
+            st, det, tau, _Q, _l, _t, parts, books, done = _act(
+                k, Ts, N, k_win, sat_need, a[13], a[12], ctl, parts, books, a[4], a[5], a[6],
+                a[7], a[8], a[11])
             if done[0] >= 0:
                 _flush(chat, case[j], done)
-            tau = (0.0, 0.0, 0.0)
-            if st == OK:
-                tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, a[4])
-                st, det = _limit_verdict(tu, tr, a[12], sent[6], sat_need, track[2] / track[3])
-                if st == OK:
-                    tau, _Q, _l, _t, qs_u, qs_r, ls, ts, sent = _transmit(
-                        k, Ts, tu, tr, su, sr, qs_u, qs_r, ls, ts, sent, a[5], a[6], a[7], a[8])
-                    scores = _score(k, k * Ts, Ts, N, k_win, track[2], tau, scores, a[11])
             if st != OK:
                 status, detail = st, det
-            save(B, _at_r(j, o_r, o_c), one, ((acs, qs_u, qs_r, ls, ts),
-                                               (judged, sent, scores), (status, detail)))
+            save(B, _at_r(j, o_r, o_c), one, (parts, books, (status, detail)))
             save(B, j + o_s * W, W, (tau, int(st != OK), D_NONE))
         _steps(m, B, proto, x0, r0, c0, Ts)  # SIMD lanes
         j = n_act - 1
@@ -713,9 +748,12 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
 # ------------------------------------------------------------------------------------------------
 @kernel
 def env_init(eta_nu0, pr, pd, pa, pqu, pqr, pl, pt):
-    """The integrated state and the components' states at t = 0."""
-    return (initial_state(eta_nu0, pr), disturbance_init(pd), actuator_init(pa),
-            quantizer_u_init(pqu), quantizer_r_init(pqr), link_init(pl), thruster_init(pt))
+    """A world at t = 0, the agent in the controller's place: ``(xs, ds, parts, books)``, the
+    integrated state, the disturbance's state, the states of actuator, quantizers, link and
+    thrusters (:func:`_act`'s ``parts``) and the running accounts (:func:`_books`)."""
+    return (initial_state(eta_nu0, pr), disturbance_init(pd),
+            (actuator_init(pa), quantizer_u_init(pqu), quantizer_r_init(pqr), link_init(pl),
+             thruster_init(pt)), _books())
 
 
 @kernel
@@ -741,20 +779,18 @@ def env_observation(t, xs, pr, pf):
 
 
 @kernel
-def env_advance_many(ks, n, states, taus, Q_prev, pv, pr, pd, pa, pqu, pqr, pl, pt, pf, Ts, N,
+def env_advance_many(ks, n, states, taus, pv, pr, pd, pa, pqu, pqr, pl, pt, pf, Ts, N, k_win,
                      bound, stop_at_bound, obs, status, trans):
-    """:func:`env_advance` for many copies of one world in one call: copy ``i`` holds
-    ``taus[i]`` over its next ``n`` samples; ``states`` (a typed list), ``ks``, ``Q_prev`` are
-    updated in place; ``obs[i]``, ``status[i]``, ``trans[i]`` receive its observation, status
-    and transmissions."""
+    """:func:`env_advance` for many copies of one world in one call, the agents' commands in
+    the controller's place: copy ``i`` holds ``taus[i]`` over its next ``n`` samples;
+    ``states`` (a typed list) and ``ks`` are updated in place; ``obs[i]``, ``status[i]``,
+    ``trans[i]`` receive its observation, status and transmissions."""
     for i in range(len(states)):
-        k, st, s, _d, Q, tr, _e, _sat = env_advance(
-            ks[i], n, states[i], taus[i, 0], taus[i, 1], (Q_prev[i, 0], Q_prev[i, 1]), pv, pr,
-            pd, pa, pqu, pqr, pl, pt, pf, Ts, N, bound, stop_at_bound)
+        k, st, s, _d, tr, _e, _sat = env_advance(
+            ks[i], n, states[i], (OK, D_NONE, taus[i, 0], taus[i, 1], ()), pv, pr, pd, pa, pqu,
+            pqr, pl, pt, pf, Ts, N, k_win, bound, stop_at_bound)
         ks[i] = k
         states[i] = st
-        Q_prev[i, 0] = Q[0]
-        Q_prev[i, 1] = Q[1]
         status[i] = s
         trans[i, 0] = tr[0]
         trans[i, 1] = tr[1]
@@ -764,39 +800,43 @@ def env_advance_many(ks, n, states, taus, Q_prev, pv, pr, pd, pa, pqu, pqr, pl, 
 
 
 @kernel
-def env_advance(k, n, state, tau_u, tau_r, Q_prev, pv, pr, pd, pa, pqu, pqr, pl, pt, pf, Ts, N,
-                bound, stop_at_bound):
-    """Hold the command ``(τ_u, τ_r)`` over samples ``k … k+n−1`` (or to the horizon ``N``):
-    actuator, quantizers, link, thrusters, RK4, exactly as :func:`run_loop` does after its
-    controller. Returns
-    ``(k, state, status, detail, Q, transmissions, effort, saturated)`` at the sample reached;
-    ``status`` is not OK as soon as the state diverges or (``stop_at_bound``) R_n reaches 1."""
-    xs, ds, acs, qs_u, qs_r, ls, ts = state
-    zero = _books()[1]
-    sent = zero[:2] + Q_prev + zero[4:]  # the accounts of _transmit, counted from this call on
-    effort_u = 0.0
-    effort_r = 0.0
+def env_advance(k, n, state, command, pv, pr, pd, pa, pqu, pqr, pl, pt, pf, Ts, N, k_win, bound,
+                stop_at_bound):
+    """Hold ``command = (status, detail, τ_u, τ_r, next controller state)`` — what a controller
+    outside the loop decided (an agent: ``(OK, D_NONE, τ_u, τ_r, ())``) — over samples
+    ``k … k+n−1`` (or to the horizon ``N``). Each sample is :func:`run_loop`'s: :func:`_act`
+    with the command in the controller's place, then :func:`_hold`, with the same verdicts;
+    the state reached is judged too (:func:`_verdict`: the bound reached there ends the run
+    there). Returns ``(k, state, status, detail, transmissions, effort, saturated)`` at the
+    sample reached, the last three counted over this call."""
+    xs, ds, parts, books = state
+    st0, det0, tau_u, tau_r, cs_next = command
+    sent0, scores0 = books[1], books[2]
+    sat_need = max(1, int(round(SAT_WINDOW / Ts)))
     status = OK
     detail = D_NONE
     end = min(k + n, N)
     while k < end:
         t = k * Ts
-        tu, tr, su, sr, acs = actuator_step(tau_u, tau_r, acs, pa)
-        tau, _Q, _l, _t, qs_u, qs_r, ls, ts, sent = _transmit(k, Ts, tu, tr, su, sr, qs_u, qs_r,
-                                                              ls, ts, sent, pqu, pqr, pl, pt)
-        effort_u += tau[0] * tau[0] * Ts
-        effort_r += tau[2] * tau[2] * Ts
-        w = disturbance_stages(t, Ts, ds, pd)
-        xs, ds, det = _advance(t, Ts, xs, ds, tau, w, (0.0,), pv, pr, pd, bound)
+        ref, eta_nu, track = _measure(t, xs, pr, pf)
+        ctl = (ref, eta_nu, track, st0, det0, tau_u, tau_r, (), cs_next)
+        st, det, tau, _Q, _l, _t, parts, books, _done = _act(
+            k, Ts, N, k_win, sat_need, stop_at_bound, bound, ctl, parts, books, pa, pqu, pqr, pl,
+            pt, pf)
+        if st != OK:
+            status, detail = st, det
+            break
+        _w, xs, ds, det = _hold(t, Ts, xs, ds, tau, cs_next, pv, pr, pd, bound)
         k += 1
-        if det != D_NONE or abs(tu) > bound or abs(tr) > bound:
-            status = DIVERGED
-            detail = det if det != D_NONE else D_COMMAND
+        if det != D_NONE:
+            status, detail = DIVERGED, det
             break
+    if status == OK:  # the state reached: would the next sample's verdict end the run?
         ref, eta_nu, track = _measure(k * Ts, xs, pr, pf)
-        if stop_at_bound and not track[2] / track[3] < 1.0:
-            status = PP_VIOLATED
-            detail = D_RN
-            break
-    return (k, (xs, ds, acs, qs_u, qs_r, ls, ts), status, detail, (sent[2], sent[3]),
-            (sent[0], sent[1]), (effort_u, effort_r), (sent[4], sent[5]))
+        status, detail = _verdict(track, OK, D_NONE, eta_nu, ref, books[0][1], books[1][6],
+                                  sat_need, stop_at_bound)
+    sent, scores = books[1], books[2]
+    return (k, (xs, ds, parts, books), status, detail,
+            (sent[0] - sent0[0], sent[1] - sent0[1]),
+            (scores[5] - scores0[5], scores[6] - scores0[6]),
+            (sent[4] - sent0[4], sent[5] - sent0[5]))

@@ -1,27 +1,112 @@
-"""A scenario's controller as a Python state machine over explicit state tuples.
+"""The closed loop's sample driven from Python, through the compiled kernels of the loop.
 
-The same compiled kernels as the loop: ``init`` and ``step`` of the controller component, the
-reference's output and the position error and bound of (10), (15). Useful to drive a law from
-outside (a test, a co-simulation, a learning environment) and to check the loop against it.
+* :class:`LoopMachine` — the world of a scenario advanced by a command from outside (a learning
+  agent, a Python-level controller at its own rate, a co-simulation): each sample is the one of
+  :func:`usvtrack.simulate` (:func:`usvtrack.sim.loop.env_advance`: the same verdicts, actuator,
+  quantizers, link, thrusters and RK4 hold), with the command in the controller's place.
+* :class:`ControllerMachine` — a scenario's own law as a Python state machine over explicit
+  state tuples: the controller's phase of the sample (:func:`usvtrack.sim.loop._control`). With
+  a :class:`LoopMachine` it runs the loop of :func:`usvtrack.simulate` sample by sample from
+  Python (tests/test_one_sample.py), which is how a law is checked as a policy.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..control.funnel import performance_bound
 from ..core.status import Status
-from ..models.reference import position_error
+from .compose import loop_module
 from .simulate import kernel_args
 
-__all__ = ["ControllerMachine"]
+__all__ = ["ControllerMachine", "LoopMachine", "Held", "Decision"]
+
+
+class Held(NamedTuple):
+    """What :meth:`LoopMachine.hold` did: the status at the sample reached (``Status.OK`` or
+    what ended the run there), the detail code, and over the held samples the transmissions, the
+    control effort ``∫X², ∫N²`` and the saturated samples per channel."""
+
+    status: Status
+    detail: int
+    transmissions: tuple[int, int]
+    effort: tuple[float, float]
+    saturated: tuple[int, int]
+
+
+class Decision(NamedTuple):
+    """A law's output at one sample: its status and detail codes, the commands, its signals
+    (in the order of ``signal_names``) and its next state."""
+
+    status: int
+    detail: int
+    tau_u: float
+    tau_r: float
+    signals: tuple[float, ...]
+    next_state: tuple[float, ...]
+
+
+class LoopMachine:
+    """A scenario's world advanced by commands from outside.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The vessel, reference, disturbance, actuator, quantizers, link and thrusters; of the
+        controller slot only whether the bound ends the run (``stop_at_bound``).
+    stop_at_bound : bool, optional
+        End the run when R_n reaches 1 (default: as the scenario's controller declares).
+    """
+
+    def __init__(self, scenario: Any, stop_at_bound: bool | None = None) -> None:
+        self.scenario = scenario
+        self.loop = loop_module(scenario)
+        self.args = kernel_args(scenario)
+        self.stop_at_bound = self.args.stop_at_bound if stop_at_bound is None else bool(
+            stop_at_bound)
+        self.k = 0
+        self.state: Any = None
+
+    def reset(self, eta_nu0: tuple[float, ...] | None = None) -> None:
+        """Start at t = 0 from ``eta_nu0`` (default: the scenario's initial state)."""
+        a = self.args
+        eta_nu0 = a.eta_nu0 if eta_nu0 is None else tuple(float(v) for v in eta_nu0)
+        self.state = self.loop.env_init(eta_nu0, a.pr, a.pd, a.pa, a.pqu, a.pqr, a.pl, a.pt)
+        self.k = 0
+
+    @property
+    def xs(self) -> tuple[float, ...]:
+        """The integrated state ``(x, y, ψ, u, v, r, η_d)`` at the current sample."""
+        return self.state[0]
+
+    @property
+    def t(self) -> float:
+        """The time of the current sample [s]."""
+        return self.k * self.args.Ts
+
+    def hold(self, tau_u: float, tau_r: float, n: int = 1, *, status: int = 0, detail: int = 0,
+             next_state: tuple[float, ...] = ()) -> Held:
+        """Hold the command over the next ``n`` samples (fewer at the horizon or when the run
+        ends); the machine is then at the sample reached. A controller outside the loop may
+        pass its own ``status`` and ``detail`` codes (:class:`usvtrack.Status`) and its
+        ``next_state``, judged as the loop judges a law's (a non-finite state ends the run)."""
+        if self.state is None:
+            raise RuntimeError("call reset() before hold()")
+        a = self.args
+        command = (int(status), int(detail), float(tau_u), float(tau_r),
+                   tuple(float(v) for v in next_state))
+        self.k, self.state, st, det, trans, effort, sat = self.loop.env_advance(
+            self.k, int(n), self.state, command, a.pv, a.pr, a.pd, a.pa, a.pqu, a.pqr, a.pl,
+            a.pt, a.pf, a.Ts, a.N, a.k_win, a.bound, self.stop_at_bound)
+        return Held(Status(st), int(det), trans, effort, sat)
 
 
 class ControllerMachine:
     """``init(t, xs) -> state``; ``step(t, Ts, xs, state) -> ((τ_u, τ_r), next, signals,
-    status)``, with ``xs`` the 9 integrated values ``(x, y, ψ, u, v, r, η_d)``.
+    status)``, with ``xs`` the 9 integrated values ``(x, y, ψ, u, v, r, η_d)``: the controller's
+    phase of the loop's sample (:func:`usvtrack.sim.loop._control`: the reference's output, the
+    position error (10), the bound (15) and the law), compiled.
 
     Parameters
     ----------
@@ -32,31 +117,30 @@ class ControllerMachine:
     def __init__(self, scenario: Any) -> None:
         self.scenario = scenario
         self.component = scenario.component("controller")
-        self._reference = scenario.component("reference").kernels["output"]
+        self.loop = loop_module(scenario)
         a = kernel_args(scenario)
         self._pc, self._pm, self._pr, self._pf = a.pc, a.pm, a.pr, a.pf
 
-    def _measure(self, t: float, xs) -> tuple:
-        xs = tuple(float(v) for v in xs)
-        ref = self._reference(t, xs[6:9], self._pr)
-        x_e, y_e, R_e = position_error(xs[0], xs[1], ref[0], ref[1])
-        b1, b1_dot = performance_bound(t, self._pf)
-        return xs[:6], ref, (x_e, y_e, R_e, b1, b1_dot)
-
     def init(self, t: float, xs) -> np.ndarray:
         """Controller state at time ``t``."""
-        eta_nu, ref, track = self._measure(float(t), xs)
-        _status, _detail, cs = self.component.kernels["init"](float(t), eta_nu, ref, track,
-                                                              self._pm, self._pc)
+        xs = tuple(float(v) for v in xs)
+        ref, eta_nu, track = self.loop._measure(float(t), xs, self._pr, self._pf)
+        _status, _detail, cs = self.component.kernel("init")(float(t), eta_nu, ref, track,
+                                                             self._pm, self._pc)
         return np.array(cs, dtype=float)
+
+    def decide(self, t: float, Ts: float, xs, cs) -> Decision:
+        """The law at one sample, everything it returns (:class:`Decision`)."""
+        _ref, _eta_nu, _track, status, detail, tau_u, tau_r, sig, nxt = self.loop._control(
+            float(t), float(Ts), tuple(float(v) for v in xs), tuple(float(v) for v in cs),
+            self._pr, self._pf, self._pm, self._pc)
+        return Decision(int(status), int(detail), tau_u, tau_r, tuple(sig), tuple(nxt))
 
     def step(self, t: float, Ts: float, xs, cs):
         """One sample: returns ``((τ_u, τ_r), next_state, signals, status)``; ``signals`` maps
-        the controller's signal names to values, ``status`` is ``"ok"``, ``"pp_violated"`` …"""
-        eta_nu, ref, track = self._measure(float(t), xs)
-        status, _detail, tau_u, tau_r, sig, nxt = self.component.kernels["step"](
-            float(t), float(Ts), eta_nu, ref, track, tuple(float(v) for v in cs), self._pm,
-            self._pc)
-        return ((tau_u, tau_r), np.array(nxt, dtype=float),
-                dict(zip(self.component.signal_names, sig, strict=True)),
-                Status(status).label)
+        the controller's signal names to values, ``status`` is ``"ok"``, ``"singular"`` … (the
+        law's own; the bound is judged by the loop)."""
+        d = self.decide(t, Ts, xs, cs)
+        return ((d.tau_u, d.tau_r), np.array(d.next_state, dtype=float),
+                dict(zip(self.component.signal_names, d.signals, strict=True)),
+                Status(d.status).label)

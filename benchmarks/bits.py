@@ -1,0 +1,104 @@
+"""The bits of every preset: a hash of each run's record and summary, to hold a refactoring to
+"the same results, to the bit".
+
+``python benchmarks/bits.py --write FILE`` records the hashes of this checkout;
+``python benchmarks/bits.py --check FILE`` runs the same cases and prints, run by run, whether
+record and summary are identical (exit 1 if any differs). The cases: every preset, the paper's
+and the robust law's four scenarios with the log quantizer and with none, and every scenario
+file in ``examples/``. Hashes are of this machine's floating point: compare files made on one
+machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def cases():
+    import usvtrack
+    from usvtrack.config import PRESETS, load_config
+
+    out = {name: load_config(name) for name in PRESETS}
+    for law in ("paper", "robust"):
+        for k in ("I", "II", "III", "IV"):
+            for q in ("log", "none"):
+                out[f"{law}-{k}-{q}"] = usvtrack.paper_scenario(k, quantizer=q, controller=law)
+    from usvtrack.control import CONTROLLERS
+
+    base = usvtrack.paper_scenario("I")
+    base = base.replace(simulation=base.simulation.replace(T=40.0))
+    for law in CONTROLLERS.names():
+        for q in ("hlq", "none"):
+            s = base.set("controller.name", law)
+            if q == "none":
+                s = s.set_all([("quantizer.u.kind", "none"), ("quantizer.r.kind", "none")])
+            out[f"{law}-I-40s-{q}"] = s
+    for path in sorted((ROOT / "examples").glob("*.toml")):
+        if not path.read_text().lstrip().startswith("[study]") and "[study]" not in \
+                path.read_text():
+            out[f"examples/{path.name}"] = load_config(path)
+    return out
+
+
+def _plain(v):
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else float.hex(v)
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in sorted(v.items())}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, np.generic):
+        return _plain(v.item())
+    return v
+
+
+def digest(res) -> tuple[str, str]:
+    h = hashlib.sha256()
+    for name in res.names:
+        h.update(name.encode() + b"\0")
+        h.update(np.ascontiguousarray(res[name], dtype=float).tobytes())
+    summary = {k: v for k, v in res.summary.items() if k != "wall_time"}
+    s = hashlib.sha256(json.dumps(_plain(summary), sort_keys=True).encode()).hexdigest()
+    return h.hexdigest()[:16], s[:16]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--write", type=Path)
+    g.add_argument("--check", type=Path)
+    a = ap.parse_args(argv)
+    import usvtrack
+
+    got = {}
+    for name, s in cases().items():
+        res = usvtrack.simulate(s)
+        rec, summ = digest(res)
+        got[name] = {"status": res.status, "samples": res.summary["samples"], "record": rec,
+                     "summary": summ}
+        print(f"{name:40s} {res.status:12s} {rec} {summ}", flush=True)
+    if a.write:
+        a.write.write_text(json.dumps(got, indent=1) + "\n")
+        return 0
+    want = json.loads(a.check.read_text())
+    bad = 0
+    for name in sorted(set(want) | set(got)):
+        w, g_ = want.get(name), got.get(name)
+        if w != g_:
+            bad += 1
+            print(f"DIFFERS {name}: was {w}, now {g_}")
+    print(f"{len(got) - bad} of {len(got)} runs identical" + ("" if not bad else f", {bad} differ"))
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
