@@ -22,10 +22,11 @@ def best(f, *args, reps: int = 7) -> float:
 
 
 def first(a):
-    """The carried state ``(xs, cs)`` at t = 0 of the case whose kernel arguments are ``a``."""
-    xs = L.initial_state(a.eta_nu0, a.pr)
-    ref, eta_nu, track = L._measure(0.0, xs, a.pr, a.pf)
-    _status, _detail, cs = L.controller_init(0.0, eta_nu, ref, track, a.pm, a.pc)
+    """The carried state ``(xs, cs)`` at t = 0 of the case whose kernel arguments are ``a``
+    (a :class:`usvtrack.sim.simulate.Case`)."""
+    xs = L.initial_state(a.eta_nu0, a.parts.reference)
+    ref, eta_nu, track = L._measure(0.0, xs, a.parts.reference, a.pf)
+    _status, _detail, cs = L.controller_init(0.0, eta_nu, ref, track, a.pm, a.parts.controller)
     return (xs, cs)
 
 
@@ -34,11 +35,12 @@ def sample(k, Ts, carry, a):
     RK4 step; quantizers, link and book-keeping left out)."""
     xs, cs = carry
     t = k * Ts
-    ref, eta_nu, track = L._measure(t, xs, a.pr, a.pf)
+    ref, eta_nu, track = L._measure(t, xs, a.parts.reference, a.pf)
     _st, _det, tau_u, tau_r, _sig, cs_next = L.controller_step(t, Ts, eta_nu, ref, track, cs,
-                                                               a.pm, a.pc)
-    w = L.disturbance_stages(t, Ts, (), a.pd)
-    return (L.rk4_step(t, Ts, xs, (tau_u, 0.0, tau_r), w, a.pv, a.pr), cs_next)
+                                                               a.pm, a.parts.controller)
+    w = L.disturbance_stages(t, Ts, (), a.parts.disturbance)
+    return (L.rk4_step(t, Ts, xs, (tau_u, 0.0, tau_r), w, a.parts.vessel, a.parts.reference),
+            cs_next)
 
 
 def one_by_one(first_c, sample_c):

@@ -157,7 +157,7 @@ _best = S.best
 
 def main() -> None:
     s = usvtrack.paper_scenario("I")
-    a, Ts = kernel_args(s), s.simulation.Ts
+    a, Ts = kernel_args(s).case, s.simulation.Ts
     sizes = (1, 64, 1024)
     out1, out2 = np.empty(max(sizes)), np.empty(max(sizes))
     t0 = time.perf_counter()

@@ -154,7 +154,7 @@ def _block(cos_sin):
 
 
 def block_table(sizes=(1, 8, 1024)) -> list[tuple[str, int, float, int]]:
-    a = kernel_args(usvtrack.paper_scenario("I"))
+    P = kernel_args(usvtrack.paper_scenario("I")).case.parts
     rows = []
     for name, cs in (("libm", libm_cos_sin), ("branch-free", vmath.cos_sin)):
         blk = _block(cs)
@@ -162,7 +162,7 @@ def block_table(sizes=(1, 8, 1024)) -> list[tuple[str, int, float, int]]:
             X = np.zeros((9, n))
             X[2], X[6], X[8] = 0.45, 0.5, 0.05
             steps = max(10, 2_000_000 // n)
-            dt = _best(blk, X, steps, 0.001, a.pv, a.pr, reps=3)
+            dt = _best(blk, X, steps, 0.001, P.vessel, P.reference, reps=3)
             rows.append((name, n, dt / (steps * n) * 1e9, -1))
         asm = blk.inspect_asm(blk.signatures[0])
         rows[-1] = rows[-1][:3] + (len(re.findall(r"\bv\w+pd\b[^\n]*[yz]mm", asm)),)
@@ -220,7 +220,7 @@ def sample_table(sizes=(1, 64, 1024)) -> list[tuple[int, float, float, bool]]:
     vehicles advanced together at each sample (the state carried in rows), and whether both
     give the same bits."""
     s = usvtrack.paper_scenario("I")
-    a, Ts = kernel_args(s), s.simulation.Ts
+    a, Ts = kernel_args(s).case, s.simulation.Ts
     out1, out2 = np.empty(max(sizes)), np.empty(max(sizes))
     _one_by_one(2, 10, Ts, a, out1)
     _in_block(2, 10, Ts, a, out2)

@@ -50,7 +50,7 @@ def test_a_row_holds_every_number_and_rebuilds_the_arguments():
     assert args[0] == tuple(row[:6])  # eta_nu0 first
     assert row[-1] == float(args[-1]) and row[-2] == args[-2]  # stop flag, bound
     assert len(row) == len(flatten(args)) and all(isinstance(x, float) for x in row)
-    n_arrays = sum(isinstance(x, np.ndarray) for x in args[2])  # the waypoints
+    n_arrays = sum(isinstance(x, np.ndarray) for x in args.parts.reference)  # the waypoints
     assert n_arrays == 1
 
 

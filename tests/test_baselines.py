@@ -335,13 +335,14 @@ def test_a_baseline_knows_the_nominal_model_only(name):
     s = scenario(name, "line")
     other = s.set_all([("vessel.d_u", 0.5), ("vessel.d_r2", 0.3), ("vessel.d_v", 0.9)])
     a, b = kernel_args(s), kernel_args(other)
-    assert (a.pc, a.pm) == (b.pc, b.pm) and a.pv != b.pv
-    assert a.pm == (s.vessel.m11, s.vessel.m22, s.vessel.m33)
+    assert (a.case.parts.controller, a.case.pm) == (b.case.parts.controller, b.case.pm)
+    assert a.case.parts.vessel != b.case.parts.vessel
+    assert a.case.pm == (s.vessel.m11, s.vessel.m22, s.vessel.m33)
     own = s.set_all([("controller.m11", 1.5), ("controller.m33", 0.2)])
-    assert kernel_args(own).pm == (1.5, s.vessel.m22, 0.2)
+    assert kernel_args(own).case.pm == (1.5, s.vessel.m22, 0.2)
     mismatch = usvtrack.paper_scenario("I").set_all([("controller.m22", 2.5),
                                                      ("controller.name", name)])
-    assert kernel_args(mismatch).pm[1] == 2.5
+    assert kernel_args(mismatch).case.pm[1] == 2.5
     for to in BASELINES:
         switched = own.set_all([("controller.Delta", 3.0), ("controller.name", to)])
         assert (switched.controller.Delta, switched.controller.m33) == (3.0, 0.2)

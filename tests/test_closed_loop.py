@@ -27,11 +27,11 @@ def test_state_machine_loop_equals_compiled_loop():
     cfg = _short(T=1.5)
     res = usvtrack.simulate(cfg)
     ctrl = ControllerMachine(cfg)
-    args = kernel_args(cfg)
+    case = kernel_args(cfg).case
     rk4_step = loop_module(cfg).rk4_step
-    xs = args.eta_nu0 + cfg.eta_d0
-    pv, pt, pd = args.pv, args.pr, args.pd
-    pqu, pqr = args.pqu, args.pqr
+    xs = case.eta_nu0 + cfg.eta_d0
+    P = case.parts
+    pqu, pqr = P.quantizer_u, P.quantizer_r
     Ts = cfg.simulation.Ts
     cs = ctrl.init(0.0, xs)
     qs_u, qs_r = quantizer_init(pqu), quantizer_init(pqr)
@@ -46,7 +46,8 @@ def test_state_machine_loop_equals_compiled_loop():
         Qu, qs_u = quantizer_step(tau_u, qs_u, pqu)
         Qr, qs_r = quantizer_step(tau_r, qs_r, pqr)
         assert res["Q_tau_u"][k] == Qu and res["Q_tau_r"][k] == Qr
-        xs = rk4_step(t, Ts, xs, (Qu, 0.0, Qr), sinusoid_stages(t, Ts, (), pd), pv, pt)
+        xs = rk4_step(t, Ts, xs, (Qu, 0.0, Qr), sinusoid_stages(t, Ts, (), P.disturbance),
+                      P.vessel, P.reference)
         cs = nxt
 
 

@@ -94,12 +94,13 @@ def test_controller_writes_what_it_declares(comp):
     assert all(n in r.names for n in comp.signal_names + comp.state_names)
     assert r.status == "ok", r.message
     assert np.isfinite(r._data).all()
-    args = usvtrack.sim.simulate.kernel_args(s)
+    args = usvtrack.sim.simulate.kernel_args(s).case
     ref = (0.5, 0.0, 0.05, 0.5, 0.0, 0.0)
     track = (5.5, 5.0, math.hypot(5.5, 5.0), 30.0, -3.0)
     eta_nu = args.eta_nu0
-    st, det, cs = comp.kernels["init"](0.0, eta_nu, ref, track, args.pm, args.pc)
-    out = comp.kernels["step"](0.0, 0.001, eta_nu, ref, track, cs, args.pm, args.pc)
+    pc = args.parts.controller
+    st, det, cs = comp.kernels["init"](0.0, eta_nu, ref, track, args.pm, pc)
+    out = comp.kernels["step"](0.0, 0.001, eta_nu, ref, track, cs, args.pm, pc)
     assert len(cs) == len(comp.state_names) and len(out[4]) == len(comp.signal_names)
     assert len(out[5]) == len(comp.state_names)
 
@@ -108,7 +109,7 @@ def test_controller_writes_what_it_declares(comp):
 def test_controller_finite_on_random_valid_states(comp):
     rng = np.random.default_rng(3)
     s = _with(comp)
-    args = usvtrack.sim.simulate.kernel_args(s)
+    args = usvtrack.sim.simulate.kernel_args(s).case
     step = comp.kernels["step"]
     for _ in range(200):
         x, y = rng.uniform(-20, 20, 2)
@@ -117,9 +118,9 @@ def test_controller_finite_on_random_valid_states(comp):
         ref = (0.0, 0.0, psi_d, 0.5 * math.cos(psi_d), 0.5 * math.sin(psi_d), 0.01)
         R_e = math.hypot(x, y)
         track = (-x, -y, R_e, R_e / 0.6, -0.1)
-        _st, _det, cs = comp.kernels["init"](0.0, eta_nu, ref, track, args.pm, args.pc)
-        st, _det, tau_u, tau_r, sig, nxt = step(1.0, 0.001, eta_nu, ref, track, cs, args.pm,
-                                                args.pc)
+        pc = args.parts.controller
+        _st, _det, cs = comp.kernels["init"](0.0, eta_nu, ref, track, args.pm, pc)
+        st, _det, tau_u, tau_r, sig, nxt = step(1.0, 0.001, eta_nu, ref, track, cs, args.pm, pc)
         if st == usvtrack.Status.OK:
             assert math.isfinite(tau_u) and math.isfinite(tau_r)
             assert all(math.isfinite(v) for v in nxt)

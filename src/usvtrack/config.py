@@ -34,23 +34,15 @@ import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 from .control import CONTROLLERS, QUANTIZERS
 from .control.funnel import PerformanceParams
-from .control.paper import PaperControllerParams
-from .control.quantizer import HysteresisLogQuantizer
 from .control.rbf import RBFParams
-from .core.component import Component, Registry, component_of, set_example_scenario
+from .core.component import SLOTS, Component, Slot, component_of, set_example_scenario
 from .core.params import ConfigError, Params, param
-from .models import ACTUATORS, DISTURBANCES, LINKS, REFERENCES, THRUSTERS, VESSELS
-from .models.actuator import ActuatorParams
 from .models.combined import CombinedParams, is_combination, params_from_table, select, switch
 from .models.disturbance import SinusoidParams
-from .models.link import IdealLinkParams
-from .models.reference import TargetParams
-from .models.thrusters import IdealThrusterParams
-from .models.vessel import VesselParams
 
 __all__ = ["InitialState", "SimulationParams", "Scenario", "load_config", "loads", "dumps",
            "paper_scenario", "PRESETS", "preset", "SLOTS"]
@@ -101,68 +93,52 @@ class SimulationParams(Params):
         return int(round(self.T / self.Ts))
 
 
-class Slot(NamedTuple):
-    """A place in a scenario that takes a component of one kind."""
-
-    attr: str  # Scenario attribute
-    table: str  # TOML table
-    registry: Registry
-    default: str  # name of the default component
-    note: str  # what the table is, for the template
-    #: selecting another component keeps the parameters the two share (gains, densities);
-    #: not for vessels and references, whose same-named parameters mean other things
-    keep_shared: bool = True
-
-
-#: the component slots of a scenario, in file order
-SLOTS: tuple[Slot, ...] = (
-    Slot("vessel", "vessel", VESSELS, "paper", "Vessel model; the controller knows only its "
-         "nominal inertia m11, m22, m33.", keep_shared=False),
-    Slot("reference", "reference", REFERENCES, "target", "What the vessel tracks.",
-         keep_shared=False),
-    Slot("disturbance", "disturbance", DISTURBANCES, "sinusoid", "Environmental forces."),
-    Slot("controller", "controller", CONTROLLERS, "paper", "The tracking law."),
-    Slot("quantizer_u", "quantizer.u", QUANTIZERS, "hlq", "Quantizer of the surge force tau_u "
-         "(HLQ (4)-(6); 'none' takes no other key)."),
-    Slot("quantizer_r", "quantizer.r", QUANTIZERS, "hlq", "Quantizer of the yaw moment tau_r."),
-    Slot("actuator", "actuator", ACTUATORS, "saturation", "What happens to the commands before "
-         "the quantizers (limits: inf is off)."),
-    Slot("link", "link", LINKS, "ideal", "The controller-to-thruster link (delay, packet loss)."),
-    Slot("thruster", "thruster", THRUSTERS, "ideal", "The thrusters: from what arrives to the "
-         "applied forces (thrust dynamics, propellers)."),
-)
 _SLOT = {s.attr: s for s in SLOTS}
 _BY_TABLE = {s.table: s for s in SLOTS}
 #: tables that hold one fixed parameter class
 _PLAIN = {"initial": "initial", "performance": "performance", "rbf": "rbf",
           "simulation": "simulation"}
-_SECTIONS = ("scenario", "vessel", "reference", "target", "initial", "disturbance",
-             "performance", "controller", "rbf", "quantizer", "actuator", "link", "thruster",
-             "simulation")
+#: where the fixed tables go in a file: after the slot named, ``simulation`` last
+_PLAIN_AFTER = {"reference": "initial", "disturbance": "performance", "controller": "rbf"}
+#: a file's parts in order: the slots of :data:`usvtrack.core.component.SLOTS` with the fixed
+#: tables among them
+_ORDER = tuple(a for slot in SLOTS for a in (slot.attr, _PLAIN_AFTER.get(slot.attr)) if a) + (
+    "simulation",)
+_SECTIONS = ("scenario",) + tuple(dict.fromkeys(
+    t for a in _ORDER for t in ((_SLOT[a].table.split(".")[0],) if a in _SLOT else (a,))
+    + (("target",) if a == "reference" else ())))
+
+
+def _default_params(slot: Slot):
+    """The parameters of a slot's default component, with their defaults."""
+    return lambda: slot.registry.get(slot.default).params_class()
+
+
+def _with_slots(cls: type) -> type:
+    """Give the class a field per slot of :data:`SLOTS` (before ``@dataclass`` sees it),
+    defaulting to the slot's default component: the scenario's slots come from the one table."""
+    for slot in SLOTS:
+        cls.__annotations__[slot.attr] = "Params"
+        setattr(cls, slot.attr, field(default_factory=_default_params(slot)))
+    return cls
 
 
 @dataclass(frozen=True)
+@_with_slots
 class Scenario:
     """One complete run configuration (all parts validated; see the module docstring).
 
-    Each component slot holds the parameter object of the chosen component, whose class names
-    the component (:meth:`component`).
+    Besides the fields below, a field per component slot (:data:`SLOTS`: ``vessel``,
+    ``reference``, ``disturbance``, ``controller``, ``quantizer_u``, ``quantizer_r``,
+    ``actuator``, ``link``, ``thruster``) holds the parameter object of the chosen component,
+    whose class names the component (:meth:`component`).
     """
 
     name: str = "custom"
     description: str = ""
-    vessel: Params = field(default_factory=VesselParams)
-    reference: Params = field(default_factory=TargetParams)
     initial: InitialState = field(default_factory=InitialState)
-    disturbance: Params = field(default_factory=SinusoidParams)
     performance: PerformanceParams = field(default_factory=PerformanceParams)
-    controller: Params = field(default_factory=PaperControllerParams)
     rbf: RBFParams = field(default_factory=RBFParams)
-    quantizer_u: Params = field(default_factory=HysteresisLogQuantizer)
-    quantizer_r: Params = field(default_factory=HysteresisLogQuantizer)
-    actuator: Params = field(default_factory=ActuatorParams)
-    link: Params = field(default_factory=IdealLinkParams)
-    thruster: Params = field(default_factory=IdealThrusterParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
 
     def __post_init__(self) -> None:
@@ -745,9 +721,7 @@ def dumps(s: Scenario, minimal: bool = False) -> str:
         "simulation": "Sampled data: controller, quantizers, filters, estimates at Ts; "
                       "zero-order hold; RK4 plant.",
     }
-    order = ("vessel", "reference", "initial", "disturbance", "performance", "controller",
-             "rbf", "quantizer_u", "quantizer_r", "actuator", "link", "thruster", "simulation")
-    for attr in order:
+    for attr in _ORDER:
         if attr in _SLOT:
             slot = _SLOT[attr]
             comp = s.component(attr)

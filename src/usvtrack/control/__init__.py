@@ -1,10 +1,14 @@
 """Control: the laws, the quantizers between them and the thrusters, and their parts
 (prescribed performance, RBF networks).
 
-One registry per kind; a new component is one module here plus its registry line.
+One registry per kind (:data:`usvtrack.core.component.REGISTRIES`); a new component is one
+module here plus its registry line.
 """
 
-from ..core.component import Controller, Quantizer, Registry
+import importlib
+import pkgutil
+
+from ..core.component import REGISTRIES
 from .adaptive_nn import AdaptiveNN
 from .backstepping import Backstepping
 from .openloop import OpenLoop, ZigZag
@@ -16,7 +20,7 @@ from .uniform import UniformQuantizer
 
 __all__ = ["CONTROLLERS", "QUANTIZERS"]
 
-CONTROLLERS = Registry(Controller, "name")
+CONTROLLERS = REGISTRIES["controller"]
 CONTROLLERS.add(PaperLaw)
 CONTROLLERS.add(RobustLaw)
 CONTROLLERS.add(OpenLoop)
@@ -26,8 +30,14 @@ CONTROLLERS.add(Backstepping)
 CONTROLLERS.add(SlidingMode)
 CONTROLLERS.add(AdaptiveNN)
 
-QUANTIZERS = Registry(Quantizer, "kind")
+QUANTIZERS = REGISTRIES["quantizer"]
 QUANTIZERS.add(HLQ)
 QUANTIZERS.add(StaticLog)
 QUANTIZERS.add(Unquantized)
 QUANTIZERS.add(UniformQuantizer)
+
+# every other module of this layer is imported too: a module may register its own components
+# (``REGISTRIES[kind].add(...)`` at its end), which is how the built-ins of a kind added to
+# the slot table join without a line here (docs/components.md, "Adding a kind")
+for _module in pkgutil.iter_modules(__path__):
+    importlib.import_module(f"{__name__}.{_module.name}")

@@ -30,9 +30,10 @@ import importlib
 import importlib.metadata
 import math
 import traceback
+from collections import namedtuple
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -40,7 +41,7 @@ from .params import ConfigError, Params
 
 __all__ = ["Component", "Vessel", "Reference", "Disturbance", "Actuator", "Quantizer", "Link",
            "Thruster", "Controller", "Registry", "component_of", "ENTRY_POINT_GROUP", "KINDS",
-           "ContractError", "set_example_scenario"]
+           "ContractError", "set_example_scenario", "Slot", "SLOTS", "Parts", "REGISTRIES"]
 
 ENTRY_POINT_GROUP = "usvtrack.components"
 #: the ``usvtrack`` package directory (as :data:`usvtrack.core.jit.PACKAGE_ROOT`; this module
@@ -107,6 +108,8 @@ class Component:
     """Base of every component (see the module docstring)."""
 
     kind: ClassVar[str] = ""
+    #: the TOML key that selects a component of the kind (``[vessel] model = …``)
+    selector: ClassVar[str] = "kind"
     #: kernel roles every component of the kind provides
     roles: ClassVar[tuple[str, ...]] = ()
     name: ClassVar[str] = ""
@@ -241,6 +244,7 @@ class Vessel(Component):
     """
 
     kind = "vessel"
+    selector = "model"
     roles = ("rhs",)
     state_names = ("x", "y", "psi", "u", "v", "r")
     #: the model's equations, named in diagnoses
@@ -454,6 +458,7 @@ class Controller(Component):
     """
 
     kind = "controller"
+    selector = "name"
     roles = ("init", "step")
     #: a controller's own failure details: code -> (reason, equation)
     failures: ClassVar[dict[int, tuple[str, str]]] = {}
@@ -528,11 +533,11 @@ def _in_package(cls: type) -> bool:
 class Registry:
     """The components of one kind by name: built-ins, entry points, ``"module:Class"``."""
 
-    def __init__(self, base: type[Component], key: str) -> None:
+    def __init__(self, base: type[Component], key: str | None = None) -> None:
         self.base = base
         self.kind = base.kind
         #: the TOML key that selects the component (``model``, ``kind`` or ``name``)
-        self.key = key
+        self.key = key or base.selector
         self._builtin: dict[str, type[Component]] = {}
         self._plugins: dict[str, type[Component]] | None = None
 
@@ -625,3 +630,64 @@ class Registry:
             if c is cls:
                 return n
         return f"{cls.__module__}:{cls.__qualname__}"
+
+
+# ------------------------------------------------------------------------------------------------
+# the slot table
+# ------------------------------------------------------------------------------------------------
+class Slot(NamedTuple):
+    """A place in the closed loop that takes one component of a kind.
+
+    :data:`SLOTS` is the one table of them: the scenario's component slots and their TOML
+    tables (:mod:`usvtrack.config`), the names the loop binds their kernels to
+    (:mod:`usvtrack.sim.compose`: ``<attr>_<role>``), the structure that carries their kernel
+    parameters (:data:`Parts`, a field per slot) and with it a batch's array layout
+    (:mod:`usvtrack.sim.flat`) all follow from it.
+    """
+
+    #: the scenario's attribute, the field of :data:`Parts`, the prefix of the loop's kernels
+    attr: str
+    #: the component kind (:data:`KINDS`)
+    kind: str
+    #: the TOML table (``quantizer.u``)
+    table: str
+    #: the name of the component a scenario takes when its table names none
+    default: str
+    #: what the table is, for the commented template
+    note: str
+    #: selecting another component keeps the parameters the two share (gains, densities); not
+    #: for vessels and references, whose same-named parameters mean other things
+    keep_shared: bool = True
+
+    @property
+    def registry(self) -> Registry:
+        """The components this slot may take."""
+        return REGISTRIES[self.kind]
+
+
+#: every slot of a scenario, in file order
+SLOTS: tuple[Slot, ...] = (
+    Slot("vessel", "vessel", "vessel", "paper", "Vessel model; the controller knows only its "
+         "nominal inertia m11, m22, m33.", keep_shared=False),
+    Slot("reference", "reference", "reference", "target", "What the vessel tracks.",
+         keep_shared=False),
+    Slot("disturbance", "disturbance", "disturbance", "sinusoid", "Environmental forces."),
+    Slot("controller", "controller", "controller", "paper", "The tracking law."),
+    Slot("quantizer_u", "quantizer", "quantizer.u", "hlq", "Quantizer of the surge force tau_u "
+         "(HLQ (4)-(6); 'none' takes no other key)."),
+    Slot("quantizer_r", "quantizer", "quantizer.r", "hlq", "Quantizer of the yaw moment tau_r."),
+    Slot("actuator", "actuator", "actuator", "saturation", "What happens to the commands before "
+         "the quantizers (limits: inf is off)."),
+    Slot("link", "link", "link", "ideal", "The controller-to-thruster link (delay, packet "
+         "loss)."),
+    Slot("thruster", "thruster", "thruster", "ideal", "The thrusters: from what arrives to the "
+         "applied forces (thrust dynamics, propellers)."),
+)
+
+#: the kernel parameters of a scenario's components, a field per slot (``P.vessel``,
+#: ``P.quantizer_u`` …): what the loop's kernels take instead of a list of positional tuples
+Parts = namedtuple("Parts", [s.attr for s in SLOTS])
+
+#: the registry of each kind, filled by the layers that define components
+#: (:mod:`usvtrack.models`, :mod:`usvtrack.control`) and by plug-ins
+REGISTRIES: dict[str, Registry] = {k.kind: Registry(k) for k in KINDS}

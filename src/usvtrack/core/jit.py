@@ -378,7 +378,8 @@ def _rebuilt(proto, read, count: list[int]):
     """Python: a value of ``proto``'s structure with its ``j``-th number ``read(j)`` converted
     to the type of ``proto``'s (bool, int, float); arrays are ``proto``'s own."""
     if isinstance(proto, tuple):
-        return tuple(_rebuilt(p, read, count) for p in proto)
+        values = tuple(_rebuilt(p, read, count) for p in proto)
+        return type(proto)(*values) if hasattr(proto, "_fields") else values
     if isinstance(proto, np.ndarray):
         return proto
     x = read(count[0])
@@ -410,12 +411,18 @@ def unflatten(proto, row, off):
     return value, off + count[0]
 
 
-def _rebuild(ty, expr: str, count: list[int], read: str) -> str:
+def _rebuild(ty, expr: str, count: list[int], read: str, classes: dict) -> str:
     """Source of the expression that rebuilds a value of numba type ``ty``; ``read`` is the
-    expression of the ``j``-th number (a format string with the field ``{j}``)."""
+    expression of the ``j``-th number (a format string with the field ``{j}``); a named tuple
+    is rebuilt by its class, entered in ``classes`` under the name the source uses."""
     if isinstance(ty, types.BaseTuple):
-        return "(" + "".join(_rebuild(t, f"{expr}[{i}]", count, read) + ", "
-                             for i, t in enumerate(ty.types)) + ")"
+        body = "".join(_rebuild(t, f"{expr}[{i}]", count, read, classes) + ", "
+                       for i, t in enumerate(ty.types))
+        if isinstance(ty, types.BaseNamedTuple):
+            name = f"_C{len(classes)}"
+            classes[name] = ty.instance_class
+            return f"{name}({body})"
+        return "(" + body + ")"
     if isinstance(ty, (types.Boolean, types.Integer, types.Float)):
         x = read.format(j=count[0])
         count[0] += 1
@@ -427,17 +434,19 @@ def _rebuild(ty, expr: str, count: list[int], read: str) -> str:
     return expr  # an array (or anything else that is not a number): the prototype's own
 
 
-def _compiled(src: str):
-    ns: dict = {"np": np}
+def _compiled(src: str, classes: dict):
+    ns: dict = {"np": np, **classes}
     exec(src, ns)  # noqa: S102 - generated from the type alone, no user text
     return ns["impl"]
 
 
 @overload(unflatten)
 def _unflatten(proto, row, off):
-    count = [0]
-    body = _rebuild(proto, "proto", count, "row[off + {j}]")
-    return _compiled(f"def impl(proto, row, off):\n    return {body}, off + {count[0]}\n")
+    count: list[int] = [0]
+    classes: dict = {}
+    body = _rebuild(proto, "proto", count, "row[off + {j}]", classes)
+    return _compiled(f"def impl(proto, row, off):\n    return {body}, off + {count[0]}\n",
+                     classes)
 
 
 def load(proto, A, j, W):
@@ -451,8 +460,9 @@ def load(proto, A, j, W):
 
 @overload(load)
 def _load(proto, A, j, W):
-    body = _rebuild(proto, "proto", [0], "A[j + np.uint64({j}) * W]")
-    return _compiled(f"def impl(proto, A, j, W):\n    return {body}\n")
+    classes: dict = {}
+    body = _rebuild(proto, "proto", [0], "A[j + np.uint64({j}) * W]", classes)
+    return _compiled(f"def impl(proto, A, j, W):\n    return {body}\n", classes)
 
 
 def _numbers(ty, expr: str, out: list[str], arrays: bool = False) -> None:
@@ -479,7 +489,7 @@ def _save(A, j, W, value):
     out: list[str] = []
     _numbers(value, "value", out)
     body = "".join(f"    A[j + np.uint64({q}) * W] = {e}\n" for q, e in enumerate(out))
-    return _compiled(f"def impl(A, j, W, value):\n{body}    return None\n")
+    return _compiled(f"def impl(A, j, W, value):\n{body}    return None\n", {})
 
 
 def n_numbers(value):

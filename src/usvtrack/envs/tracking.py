@@ -153,8 +153,9 @@ class TrackingEnv(gym.Env):
         return (x, y, psi, rng.uniform(*d.u), rng.uniform(*d.v), rng.uniform(*d.r))
 
     def _observe(self) -> tuple[np.ndarray, float]:
+        case = self._args.case
         obs = np.array(self._loop.env_observation(self._k * self.Ts, self._state[0],
-                                                  self._args.pr, self._args.pf))
+                                                  case.parts.reference, case.pf))
         return obs, float(obs[-1])
 
     def _info(self, status: Status, k: int, trans) -> dict[str, Any]:
@@ -250,9 +251,8 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         status = np.zeros(self.num_envs, dtype=np.int64)
         trans = np.zeros((self.num_envs, 2), dtype=np.int64)
         A = e._args
-        e._loop.env_advance_many(self._ks, e.frame_skip, self._states, taus, A.pv, A.pr, A.pd,
-                                 A.pa, A.pqu, A.pqr, A.pl, A.pt, A.pf, A.Ts, A.N, A.k_win,
-                                 A.bound, e.stop_at_bound, self._obs, status, trans)
+        e._loop.env_advance_many(self._ks, e.frame_skip, self._states, taus, A.case, A.Ts, A.N,
+                                 A.k_win, self._obs, status, trans)
         w = e.weights
         finite = np.isfinite(self._obs).all(axis=1)
         obs = np.nan_to_num(self._obs, nan=0.0, posinf=1e6, neginf=-1e6)

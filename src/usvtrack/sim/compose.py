@@ -20,6 +20,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from ..core.component import KINDS, SLOTS
 from ..core.jit import (
     CACHE_DIR,
     PACKAGE_ROOT,
@@ -33,29 +34,12 @@ from ..core.params import ConfigError
 
 __all__ = ["bindings", "loop_module", "ROLES"]
 
-#: loop name -> (scenario slot, kernel role)
+#: loop name -> (scenario slot, kernel role): ``<slot>_<role>`` for every slot of
+#: :data:`usvtrack.core.component.SLOTS` and every role of its kind
 ROLES: dict[str, tuple[str, str]] = {
-    "vessel_rhs": ("vessel", "rhs"),
-    "reference_init": ("reference", "init"),
-    "reference_rhs": ("reference", "rhs"),
-    "reference_output": ("reference", "output"),
-    "disturbance_init": ("disturbance", "init"),
-    "disturbance_update": ("disturbance", "update"),
-    "disturbance_stages": ("disturbance", "stages"),
-    "actuator_init": ("actuator", "init"),
-    "actuator_step": ("actuator", "step"),
-    "quantizer_u_init": ("quantizer_u", "init"),
-    "quantizer_u_step": ("quantizer_u", "step"),
-    "quantizer_r_init": ("quantizer_r", "init"),
-    "quantizer_r_step": ("quantizer_r", "step"),
-    "link_init": ("link", "init"),
-    "link_step": ("link", "step"),
-    "thruster_init": ("thruster", "init"),
-    "thruster_step": ("thruster", "step"),
-    "controller_init": ("controller", "init"),
-    "controller_step": ("controller", "step"),
-}
-_SLOTS = tuple(dict.fromkeys(slot for slot, _ in ROLES.values()))
+    f"{slot.attr}_{role}": (slot.attr, role)
+    for slot in SLOTS for role in next(k for k in KINDS if k.kind == slot.kind).roles}
+_SLOTS = tuple(slot.attr for slot in SLOTS)
 _BLOCK = re.compile(r"# <components>\n.*?# </components>\n", re.S)
 _TEMPLATE = Path(__file__).with_name("loop.py")
 _loaded: dict[str, ModuleType] = {}

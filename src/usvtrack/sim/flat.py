@@ -20,19 +20,16 @@ from typing import Any
 
 import numpy as np
 
-from .simulate import KernelArgs, kernel_args
+from ..core.component import SLOTS
+from .simulate import Case, KernelArgs, kernel_args
 
-__all__ = ["case_args", "flatten", "scenario_row", "scenario_group", "PER_CASE"]
-
-#: the fields of :class:`~usvtrack.sim.simulate.KernelArgs` that may differ between the cases of
-#: one compiled call, in the order of :func:`case_args`
-PER_CASE = ("eta_nu0", "pv", "pr", "pd", "pa", "pqu", "pqr", "pl", "pt", "pc", "pm", "pf",
-            "bound", "stop_at_bound")
+__all__ = ["case_args", "flatten", "scenario_row", "scenario_group"]
 
 
-def case_args(args: KernelArgs) -> tuple:
-    """The per-case part of a scenario's kernel arguments (layout :data:`PER_CASE`)."""
-    return tuple(getattr(args, name) for name in PER_CASE)
+def case_args(args: KernelArgs) -> Case:
+    """The per-case part of a scenario's kernel arguments (:class:`~usvtrack.sim.simulate.Case`:
+    its numbers, depth first, are a batch's row)."""
+    return args.case
 
 
 def flatten(value: Any) -> list[float]:
@@ -60,10 +57,6 @@ def _walk(x: Any, out: list[float], shape: list | None) -> list[float]:
     return out
 
 
-_SLOTS = ("vessel", "reference", "disturbance", "actuator", "quantizer_u", "quantizer_r", "link",
-          "thruster", "controller")
-
-
 def scenario_row(scenario: Any) -> tuple[tuple, list[float]]:
     """``(per-case arguments, their row)`` of one scenario."""
     args = case_args(kernel_args(scenario))
@@ -79,4 +72,4 @@ def scenario_group(scenario: Any) -> tuple[tuple, tuple, list[float]]:
     args = case_args(kernel_args(scenario))
     shape: list = []
     row = _walk(args, [], shape)
-    return args, (tuple(scenario.component(s) for s in _SLOTS), tuple(shape)), row
+    return args, (tuple(scenario.component(s.attr) for s in SLOTS), tuple(shape)), row

@@ -6,7 +6,7 @@ b1``, the controller's signals, the commands ``tau_u, tau_r``, the controller's 
 values ``Q_tau_u, Q_tau_r``, the disturbance's forces and the disturbance's state, the link's
 signals, the thrusters' signals and the thrusters' state — each part exactly as long as its
 component declares (a controller without λ̂ has no λ̂ column, the ideal link and thrusters add
-none).
+none) — then the signals and state of any slot added to the table after these (:data:`PLACED`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..core.component import Controller, Disturbance, Link, Reference, Thruster, Vessel
+from ..core.component import SLOTS, Component
 
 __all__ = ["Layout", "LOOP_SIGNALS", "COMMANDS", "SENT", "N_INFO", "RMS_WINDOW", "INFO_NAMES",
            "N_WINDOWS", "N_CHATTER", "CHATTER_FIELDS"]
@@ -48,32 +48,45 @@ N_CHATTER = len(CHATTER_FIELDS)
 RMS_WINDOW = 50.0  # seconds: rms_R_e_last_50s is taken over the last 50 s of the horizon
 
 
+#: the slots whose declared names have their own places in a record row (those of 0.2); the
+#: signals and states of any other slot of :data:`usvtrack.core.component.SLOTS` follow them, in
+#: table order, at the end of the row
+PLACED = ("vessel", "reference", "disturbance", "controller", "quantizer_u", "quantizer_r",
+          "actuator", "link", "thruster")
+
+
 @dataclass(frozen=True)
 class Layout:
     """The record's columns and the last-sample signals of one combination of components."""
 
-    vessel: type[Vessel]
-    reference: type[Reference]
-    disturbance: type[Disturbance]
-    controller: type[Controller]
-    link: type[Link]
-    thruster: type[Thruster]
+    #: the component of each slot, in the order of :data:`usvtrack.core.component.SLOTS`
+    components: tuple[type[Component], ...]
 
     @classmethod
     def of(cls, scenario: Any) -> Layout:
         """The layout of a scenario's components."""
-        return cls(*(scenario.component(slot) for slot in ("vessel", "reference", "disturbance",
-                                                           "controller", "link", "thruster")))
+        return cls(tuple(scenario.component(slot.attr) for slot in SLOTS))
+
+    def part(self, attr: str) -> type[Component]:
+        """The component in slot ``attr``."""
+        return self.components[_INDEX[attr]]
 
     @property
     def signals(self) -> tuple[str, ...]:
         """The signals of a sample, as kept for the diagnosis of the last one."""
-        return LOOP_SIGNALS + self.controller.signal_names + COMMANDS
+        return LOOP_SIGNALS + self.part("controller").signal_names + COMMANDS
 
     @property
     def columns(self) -> tuple[str, ...]:
         """The record's columns, in order."""
-        return (("t",) + self.vessel.state_names + REFERENCE_POSE + self.signals
-                + self.controller.state_names + SENT + self.disturbance.signal_names
-                + self.disturbance.state_names + self.link.signal_names
-                + self.thruster.signal_names + self.thruster.state_names)
+        vessel, disturbance, link, thruster = (self.part(a) for a in (
+            "vessel", "disturbance", "link", "thruster"))
+        later = tuple(n for slot, comp in zip(SLOTS, self.components, strict=True)
+                      if slot.attr not in PLACED for n in comp.signal_names + comp.state_names)
+        return (("t",) + vessel.state_names + REFERENCE_POSE + self.signals
+                + self.part("controller").state_names + SENT + disturbance.signal_names
+                + disturbance.state_names + link.signal_names + thruster.signal_names
+                + thruster.state_names + later)
+
+
+_INDEX = {slot.attr: i for i, slot in enumerate(SLOTS)}

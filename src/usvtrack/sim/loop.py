@@ -214,15 +214,17 @@ def _state_trouble(xs, cs_next, bound):
 # same kernels in the same order on the same values, hence the same bits
 # ------------------------------------------------------------------------------------------------
 @kernel
-def _start(eta_nu0, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf):
+def _start(case):
     """A case at t = 0: ``(xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts)`` — the
     integrated state, the controller's state and the status of its start, the components'
     states."""
-    xs = initial_state(eta_nu0, pr)
-    ref, eta_nu, track = _measure(0.0, xs, pr, pf)
-    status, detail, cs = controller_init(0.0, eta_nu, ref, track, pm, pc)
-    return (xs, cs, status, detail, disturbance_init(pd), actuator_init(pa),
-            quantizer_u_init(pqu), quantizer_r_init(pqr), link_init(pl), thruster_init(pt))
+    P = case.parts
+    xs = initial_state(case.eta_nu0, P.reference)
+    ref, eta_nu, track = _measure(0.0, xs, P.reference, case.pf)
+    status, detail, cs = controller_init(0.0, eta_nu, ref, track, case.pm, P.controller)
+    return (xs, cs, status, detail, disturbance_init(P.disturbance), actuator_init(P.actuator),
+            quantizer_u_init(P.quantizer_u), quantizer_r_init(P.quantizer_r), link_init(P.link),
+            thruster_init(P.thruster))
 
 
 @kernel
@@ -240,7 +242,7 @@ def _books():
 
 
 @kernel
-def _control(t, Ts, xs, cs, pr, pf, pm, pc):
+def _control(t, Ts, xs, cs, pr, pc, pm, pf):
     """The controller's part of the sample at ``t``: ``(ref, eta_nu, track, status, detail,
     τ_u, τ_r, signals, next controller state)``."""
     ref, eta_nu, track = _measure(t, xs, pr, pf)
@@ -398,20 +400,30 @@ def _score(k, t, Ts, N, k_win, R_e, tau, scores, pf):
 
 
 @kernel
-def _act(k, Ts, N, k_win, sat_need, stop_at_bound, bound, ctl, parts, books, pa, pqu, pqr, pl,
-         pt, pf):
+def _chain_params(P):
+    """The parameters of what follows the controller in the sample, from the components'
+    ``P`` (:data:`usvtrack.core.component.Parts`): ``(actuator, quantizer u, quantizer r, link,
+    thrusters)``, as :func:`_act` takes them (a phase kernel takes the parameters it uses, not
+    all of ``P``: a call copies its arguments)."""
+    return P.actuator, P.quantizer_u, P.quantizer_r, P.link, P.thruster
+
+
+@kernel
+def _act(k, Ts, N, k_win, sat_need, ctl, chain, books, cp, pf, bound, stop_at_bound):
     """The sample after the controller (``ctl``, what :func:`_control` returns): the verdicts
     on the state and on the command (:func:`_judge`), the actuator and its limit
     (:func:`_limit_verdict`), quantizers, link and thrusters (:func:`_transmit`) and the
-    accounts (:func:`_score`). ``parts = (actuator, quantizer u, quantizer r, link,
-    thrusters)`` states, ``books = (judged, sent, scores)`` (:func:`_books`). Returns ``(status,
-    detail, tau, (Q(τ_u), Q(τ_r)), link signals, thruster signals, parts, books, done)``,
-    ``tau = (X, Y, N)`` the forces held over the sample, ``done`` the chatter window it
-    completed. A sample whose verdict ends the run keeps ``parts`` and the send and score
-    accounts as they were (its channel values are computed and not used)."""
+    accounts (:func:`_score`). ``chain = (actuator, quantizer u, quantizer r, link,
+    thrusters)`` states, ``books = (judged, sent, scores)`` (:func:`_books`), ``cp`` their
+    parameters (:func:`_chain_params`). Returns ``(status, detail, tau,
+    (Q(τ_u), Q(τ_r)), link signals, thruster signals, chain, books, done)``, ``tau = (X, Y,
+    N)`` the forces held over the sample, ``done`` the chatter window it completed. A sample
+    whose verdict ends the run keeps ``chain`` and the send and score accounts as they were
+    (its channel values are computed and not used)."""
     ref, eta_nu, track, st, det, tau_u, tau_r, _sig, _cs = ctl
-    acs, qs_u, qs_r, ls, ts = parts
+    acs, qs_u, qs_r, ls, ts = chain
     judged, sent, scores = books
+    pa, pqu, pqr, pl, pt = cp
     st, det, judged, done = _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged,
                                    sent[6], sat_need, stop_at_bound)
     tu, tr, su, sr, acs_next = actuator_step(tau_u, tau_r, acs, pa)
@@ -420,7 +432,7 @@ def _act(k, Ts, N, k_win, sat_need, stop_at_bound, bound, ctl, parts, books, pa,
     tau, Q, lsig, tsig, qs_u_next, qs_r_next, ls_next, ts_next, sent_next = _transmit(
         k, Ts, tu, tr, su, sr, qs_u, qs_r, ls, ts, sent, pqu, pqr, pl, pt)
     if st != OK:
-        return st, det, (0.0, 0.0, 0.0), Q, lsig, tsig, parts, (judged, sent, scores), done
+        return st, det, (0.0, 0.0, 0.0), Q, lsig, tsig, chain, (judged, sent, scores), done
     scores = _score(k, k * Ts, Ts, N, k_win, track[2], tau, scores, pf)
     return (st, det, tau, Q, lsig, tsig, (acs_next, qs_u_next, qs_r_next, ls_next, ts_next),
             (judged, sent_next, scores), done)
@@ -487,15 +499,15 @@ def _finish(status, detail, t_end, judged, sent, scores, track, sig, tau_u, tau_
 
 
 @kernel
-def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_every, k_win,
-             bound, stop_at_bound, rec, last_sig, info, chat):
+def run_loop(case, Ts, N, log_every, k_win, rec, last_sig, info, chat):
     """The closed loop over samples 0 … N. Fills ``rec`` (rows of the layout's columns, every
     ``log_every``-th sample), ``last_sig[0]`` (the signals at the last sample reached),
     ``info`` (layout ``I_*``) and ``chat`` (the chatter accounts, ``[channel, window,
     field]``); returns the number of rows."""
-    xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts = _start(eta_nu0, pr, pd, pa, pqu, pqr,
-                                                                 pl, pt, pc, pm, pf)
-    parts = (acs, qs_u, qs_r, ls, ts)
+    P = case.parts
+    cp = _chain_params(P)
+    xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts = _start(case)
+    chain = (acs, qs_u, qs_r, ls, ts)
     books = _books()
     sat_need = max(1, int(round(SAT_WINDOW / Ts)))
     chat4 = chat.reshape((1,) + chat.shape)
@@ -503,21 +515,22 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
     for k in range(N + 1):
         t = k * Ts
         t_end = t
-        ctl = _control(t, Ts, xs, cs, pr, pf, pm, pc)
+        ctl = _control(t, Ts, xs, cs, P.reference, P.controller, case.pm, case.pf)
         ref, eta_nu, track, _st, _det, tau_u, tau_r, sig, cs_next = ctl
-        ts_k = parts[4]
-        st, det, tau, Q, lsig, tsig, parts, books, done = _act(
-            k, Ts, N, k_win, sat_need, stop_at_bound, bound, ctl, parts, books, pa, pqu, pqr, pl,
-            pt, pf)
+        ts_k = chain[4]
+        st, det, tau, Q, lsig, tsig, chain, books, done = _act(
+            k, Ts, N, k_win, sat_need, ctl, chain, books, cp, case.pf, case.bound,
+            case.stop_at_bound)
         if done[0] >= 0:
             _flush(chat4, 0, done)
         if st != OK:
             status, detail = st, det
             break
         if k < N:
-            w, xs_next, ds_next, det = _hold(t, Ts, xs, ds, tau, cs_next, pv, pr, pd, bound)
+            w, xs_next, ds_next, det = _hold(t, Ts, xs, ds, tau, cs_next, P.vessel, P.reference,
+                                             P.disturbance, case.bound)
         else:  # the last sample is recorded, not held
-            w = disturbance_stages(t, Ts, ds, pd)
+            w = disturbance_stages(t, Ts, ds, P.disturbance)
             xs_next, ds_next, det = xs, ds, D_NONE
         if k % log_every == 0:
             rec[rows, 0] = t
@@ -551,15 +564,14 @@ def run_loop(eta_nu0, pv, pr, pd, pa, pqu, pqr, pl, pt, pc, pm, pf, Ts, N, log_e
 @kernel
 def run_many(proto, P, Ts, N, k_win, n_columns, info, last_sig, chat):
     """:func:`run_loop` for every row of ``P``, each the per-case arguments of one case
-    (:mod:`usvtrack.sim.flat`: ``eta_nu0, pv, … pf, bound, stop_at_bound``) rebuilt with the
+    (:mod:`usvtrack.sim.flat`: a :class:`usvtrack.sim.simulate.Case`'s numbers) rebuilt with the
     types of ``proto``, recording sample 0 only (summaries); case ``i`` fills ``info[i]``,
     ``last_sig[i]`` and ``chat[i]``. The same compiled :func:`run_loop` a single run calls,
     on the same values: the same bits. The scalar reference of :func:`run_block`."""
     rec = np.empty((1, n_columns))
     for i in range(P.shape[0]):
-        a, _ = unflatten(proto, P[i], 0)
-        run_loop(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], Ts,
-                 N, N + 1, k_win, a[12], a[13], rec, last_sig[i:i + 1], info[i], chat[i])
+        case, _ = unflatten(proto, P[i], 0)
+        run_loop(case, Ts, N, N + 1, k_win, rec, last_sig[i:i + 1], info[i], chat[i])
 
 
 #: a slot's region ``S`` of a block: the forces applied over the sample, 1 if the run stopped at
@@ -600,10 +612,7 @@ def _fill(j, i, P, proto, B, o_x, o_r, o_c, o_k, case):
     W = np.uint64(BLOCK)
     for q in range(P.shape[1]):
         B[np.uint64(j) + np.uint64(q) * W] = P[i, q]
-    a = load(proto, B, np.uint64(j), W)
-    xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts = _start(a[0], a[2], a[3], a[4], a[5],
-                                                                 a[6], a[7], a[8], a[9], a[10],
-                                                                 a[11])
+    xs, cs, status, detail, ds, acs, qs_u, qs_r, ls, ts = _start(load(proto, B, np.uint64(j), W))
     save(B, np.uint64(j) + o_x * W, W, (xs, cs, ds))
     save(B, _at_r(j, o_r, o_c), np.uint64(1), ((acs, qs_u, qs_r, ls, ts), _books(),
                                                (status, detail)))
@@ -641,7 +650,8 @@ def _controllers(m, B, proto, x0, r0, c0, Ts):
         a = load(proto, B, j, W)
         xs, cs, _ds = load(x0, B, j + o_x * W, W)
         t = B[j + o_k * W] * Ts
-        save(B, j + o_c * W, W, _control_lanes(t, Ts, xs, cs, a[2], a[11], a[10], a[9]))
+        save(B, j + o_c * W, W, _control_lanes(t, Ts, xs, cs, a.parts.reference,
+                                               a.parts.controller, a.pm, a.pf))
 
 
 @kernel
@@ -656,7 +666,9 @@ def _steps(m, B, proto, x0, r0, c0, Ts):
         cs_next = load(c0, B, j + o_c * W, W)[8]
         tau, _stop, _det = load(_S0, B, j + o_s * W, W)
         t = B[j + o_k * W] * Ts
-        _w, xs, ds, det = _hold_lanes(t, Ts, xs, ds, tau, cs_next, a[1], a[2], a[3], a[12])
+        P = a.parts
+        _w, xs, ds, det = _hold_lanes(t, Ts, xs, ds, tau, cs_next, P.vessel, P.reference,
+                                      P.disturbance, a.bound)
         save(B, j + o_x * W, W, (xs, cs_next, ds))
         save(B, j + (o_s + np.uint64(n_numbers(_S0[:2]))) * W, W, det)  # S's last number
 
@@ -679,11 +691,10 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
     :func:`run_many`'s record of sample 0 gives), else 0."""
     n = P.shape[0]
     a, _ = unflatten(proto, P[0], 0)
-    xs, cs, st0, det0, ds, acs, qs_u, qs_r, ls, ts = _start(a[0], a[2], a[3], a[4], a[5], a[6],
-                                                            a[7], a[8], a[9], a[10], a[11])
+    xs, cs, st0, det0, ds, acs, qs_u, qs_r, ls, ts = _start(a)
     x0 = (xs, cs, ds)
     r0 = ((acs, qs_u, qs_r, ls, ts), _books(), (st0, det0))
-    c0 = _control(0.0, Ts, xs, cs, a[2], a[11], a[10], a[9])
+    c0 = _control(0.0, Ts, xs, cs, a.parts.reference, a.parts.controller, a.pm, a.pf)
     o_x, o_r, o_c, o_s, o_k, rows = _regions(proto, x0, r0, c0)
     W = np.uint64(BLOCK)
     one = np.uint64(1)
@@ -699,17 +710,17 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
         _controllers(m, B, proto, x0, r0, c0, Ts)  # SIMD lanes
         for j in range(m):  # judgement, actuator, channel, thrusters: one by one
             a = load(proto, B, j, W)
-            parts, books, (status, detail) = load(r0, B, _at_r(j, o_r, o_c), one)
+            chain, books, (status, detail) = load(r0, B, _at_r(j, o_r, o_c), one)
             ctl = load(c0, B, j + o_c * W, W)
             k = int(B[j + o_k * W])
-            st, det, tau, _Q, _l, _t, parts, books, done = _act(
-                k, Ts, N, k_win, sat_need, a[13], a[12], ctl, parts, books, a[4], a[5], a[6],
-                a[7], a[8], a[11])
+            st, det, tau, _Q, _l, _t, chain, books, done = _act(
+                k, Ts, N, k_win, sat_need, ctl, chain, books, _chain_params(a.parts), a.pf,
+                a.bound, a.stop_at_bound)
             if done[0] >= 0:
                 _flush(chat, case[j], done)
             if st != OK:
                 status, detail = st, det
-            save(B, _at_r(j, o_r, o_c), one, (parts, books, (status, detail)))
+            save(B, _at_r(j, o_r, o_c), one, (chain, books, (status, detail)))
             save(B, j + o_s * W, W, (tau, int(st != OK), D_NONE))
         _steps(m, B, proto, x0, r0, c0, Ts)  # SIMD lanes
         j = n_act - 1
@@ -747,13 +758,16 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
 # the same loop driven from outside, one call per agent step (usvtrack.envs)
 # ------------------------------------------------------------------------------------------------
 @kernel
-def env_init(eta_nu0, pr, pd, pa, pqu, pqr, pl, pt):
-    """A world at t = 0, the agent in the controller's place: ``(xs, ds, parts, books)``, the
-    integrated state, the disturbance's state, the states of actuator, quantizers, link and
-    thrusters (:func:`_act`'s ``parts``) and the running accounts (:func:`_books`)."""
-    return (initial_state(eta_nu0, pr), disturbance_init(pd),
-            (actuator_init(pa), quantizer_u_init(pqu), quantizer_r_init(pqr), link_init(pl),
-             thruster_init(pt)), _books())
+def env_init(eta_nu0, P):
+    """A world at t = 0 from ``eta_nu0``, the components' parameters ``P``
+    (:data:`usvtrack.core.component.Parts`), a controller outside the loop: ``(xs, ds, chain,
+    books)``, the integrated state, the disturbance's state, the states of actuator,
+    quantizers, link and thrusters (:func:`_act`'s ``chain``) and the running accounts
+    (:func:`_books`)."""
+    return (initial_state(eta_nu0, P.reference), disturbance_init(P.disturbance),
+            (actuator_init(P.actuator), quantizer_u_init(P.quantizer_u),
+             quantizer_r_init(P.quantizer_r), link_init(P.link), thruster_init(P.thruster)),
+            _books())
 
 
 @kernel
@@ -779,29 +793,26 @@ def env_observation(t, xs, pr, pf):
 
 
 @kernel
-def env_advance_many(ks, n, states, taus, pv, pr, pd, pa, pqu, pqr, pl, pt, pf, Ts, N, k_win,
-                     bound, stop_at_bound, obs, status, trans):
+def env_advance_many(ks, n, states, taus, case, Ts, N, k_win, obs, status, trans):
     """:func:`env_advance` for many copies of one world in one call, the agents' commands in
     the controller's place: copy ``i`` holds ``taus[i]`` over its next ``n`` samples;
     ``states`` (a typed list) and ``ks`` are updated in place; ``obs[i]``, ``status[i]``,
     ``trans[i]`` receive its observation, status and transmissions."""
     for i in range(len(states)):
         k, st, s, _d, tr, _e, _sat = env_advance(
-            ks[i], n, states[i], (OK, D_NONE, taus[i, 0], taus[i, 1], ()), pv, pr, pd, pa, pqu,
-            pqr, pl, pt, pf, Ts, N, k_win, bound, stop_at_bound)
+            ks[i], n, states[i], (OK, D_NONE, taus[i, 0], taus[i, 1], ()), case, Ts, N, k_win)
         ks[i] = k
         states[i] = st
         status[i] = s
         trans[i, 0] = tr[0]
         trans[i, 1] = tr[1]
-        o = env_observation(k * Ts, st[0], pr, pf)
+        o = env_observation(k * Ts, st[0], case.parts.reference, case.pf)
         for j in range(len(o)):
             obs[i, j] = o[j]
 
 
 @kernel
-def env_advance(k, n, state, command, pv, pr, pd, pa, pqu, pqr, pl, pt, pf, Ts, N, k_win, bound,
-                stop_at_bound):
+def env_advance(k, n, state, command, case, Ts, N, k_win):
     """Hold ``command = (status, detail, τ_u, τ_r, next controller state)`` — what a controller
     outside the loop decided (an agent: ``(OK, D_NONE, τ_u, τ_r, ())``) — over samples
     ``k … k+n−1`` (or to the horizon ``N``). Each sample is :func:`run_loop`'s: :func:`_act`
@@ -809,7 +820,9 @@ def env_advance(k, n, state, command, pv, pr, pd, pa, pqu, pqr, pl, pt, pf, Ts, 
     the state reached is judged too (:func:`_verdict`: the bound reached there ends the run
     there). Returns ``(k, state, status, detail, transmissions, effort, saturated)`` at the
     sample reached, the last three counted over this call."""
-    xs, ds, parts, books = state
+    xs, ds, chain, books = state
+    P = case.parts
+    cp = _chain_params(P)
     st0, det0, tau_u, tau_r, cs_next = command
     sent0, scores0 = books[1], books[2]
     sat_need = max(1, int(round(SAT_WINDOW / Ts)))
@@ -818,25 +831,26 @@ def env_advance(k, n, state, command, pv, pr, pd, pa, pqu, pqr, pl, pt, pf, Ts, 
     end = min(k + n, N)
     while k < end:
         t = k * Ts
-        ref, eta_nu, track = _measure(t, xs, pr, pf)
+        ref, eta_nu, track = _measure(t, xs, P.reference, case.pf)
         ctl = (ref, eta_nu, track, st0, det0, tau_u, tau_r, (), cs_next)
-        st, det, tau, _Q, _l, _t, parts, books, _done = _act(
-            k, Ts, N, k_win, sat_need, stop_at_bound, bound, ctl, parts, books, pa, pqu, pqr, pl,
-            pt, pf)
+        st, det, tau, _Q, _l, _t, chain, books, _done = _act(
+            k, Ts, N, k_win, sat_need, ctl, chain, books, cp, case.pf, case.bound,
+            case.stop_at_bound)
         if st != OK:
             status, detail = st, det
             break
-        _w, xs, ds, det = _hold(t, Ts, xs, ds, tau, cs_next, pv, pr, pd, bound)
+        _w, xs, ds, det = _hold(t, Ts, xs, ds, tau, cs_next, P.vessel, P.reference,
+                                P.disturbance, case.bound)
         k += 1
         if det != D_NONE:
             status, detail = DIVERGED, det
             break
     if status == OK:  # the state reached: would the next sample's verdict end the run?
-        ref, eta_nu, track = _measure(k * Ts, xs, pr, pf)
+        ref, eta_nu, track = _measure(k * Ts, xs, P.reference, case.pf)
         status, detail = _verdict(track, OK, D_NONE, eta_nu, ref, books[0][1], books[1][6],
-                                  sat_need, stop_at_bound)
+                                  sat_need, case.stop_at_bound)
     sent, scores = books[1], books[2]
-    return (k, (xs, ds, parts, books), status, detail,
+    return (k, (xs, ds, chain, books), status, detail,
             (sent[0] - sent0[0], sent[1] - sent0[1]),
             (scores[5] - scores0[5], scores[6] - scores0[6]),
             (sent[4] - sent0[4], sent[5] - sent0[5]))

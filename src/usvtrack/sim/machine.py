@@ -63,16 +63,18 @@ class LoopMachine:
         self.scenario = scenario
         self.loop = loop_module(scenario)
         self.args = kernel_args(scenario)
-        self.stop_at_bound = self.args.stop_at_bound if stop_at_bound is None else bool(
-            stop_at_bound)
+        if stop_at_bound is not None:
+            self.args = self.args._replace(case=self.args.case._replace(
+                stop_at_bound=bool(stop_at_bound)))
+        self.stop_at_bound = self.args.case.stop_at_bound
         self.k = 0
         self.state: Any = None
 
     def reset(self, eta_nu0: tuple[float, ...] | None = None) -> None:
         """Start at t = 0 from ``eta_nu0`` (default: the scenario's initial state)."""
-        a = self.args
-        eta_nu0 = a.eta_nu0 if eta_nu0 is None else tuple(float(v) for v in eta_nu0)
-        self.state = self.loop.env_init(eta_nu0, a.pr, a.pd, a.pa, a.pqu, a.pqr, a.pl, a.pt)
+        case = self.args.case
+        eta_nu0 = case.eta_nu0 if eta_nu0 is None else tuple(float(v) for v in eta_nu0)
+        self.state = self.loop.env_init(eta_nu0, case.parts)
         self.k = 0
 
     @property
@@ -97,8 +99,7 @@ class LoopMachine:
         command = (int(status), int(detail), float(tau_u), float(tau_r),
                    tuple(float(v) for v in next_state))
         self.k, self.state, st, det, trans, effort, sat = self.loop.env_advance(
-            self.k, int(n), self.state, command, a.pv, a.pr, a.pd, a.pa, a.pqu, a.pqr, a.pl,
-            a.pt, a.pf, a.Ts, a.N, a.k_win, a.bound, self.stop_at_bound)
+            self.k, int(n), self.state, command, a.case, a.Ts, a.N, a.k_win)
         return Held(Status(st), int(det), trans, effort, sat)
 
 
@@ -118,22 +119,22 @@ class ControllerMachine:
         self.scenario = scenario
         self.component = scenario.component("controller")
         self.loop = loop_module(scenario)
-        a = kernel_args(scenario)
-        self._pc, self._pm, self._pr, self._pf = a.pc, a.pm, a.pr, a.pf
+        self.case = kernel_args(scenario).case
 
     def init(self, t: float, xs) -> np.ndarray:
         """Controller state at time ``t``."""
         xs = tuple(float(v) for v in xs)
-        ref, eta_nu, track = self.loop._measure(float(t), xs, self._pr, self._pf)
-        _status, _detail, cs = self.component.kernel("init")(float(t), eta_nu, ref, track,
-                                                             self._pm, self._pc)
+        c = self.case
+        ref, eta_nu, track = self.loop._measure(float(t), xs, c.parts.reference, c.pf)
+        _status, _detail, cs = self.component.kernel("init")(float(t), eta_nu, ref, track, c.pm,
+                                                             c.parts.controller)
         return np.array(cs, dtype=float)
 
     def decide(self, t: float, Ts: float, xs, cs) -> Decision:
         """The law at one sample, everything it returns (:class:`Decision`)."""
         _ref, _eta_nu, _track, status, detail, tau_u, tau_r, sig, nxt = self.loop._control(
             float(t), float(Ts), tuple(float(v) for v in xs), tuple(float(v) for v in cs),
-            self._pr, self._pf, self._pm, self._pc)
+            self.case.parts.reference, self.case.parts.controller, self.case.pm, self.case.pf)
         return Decision(int(status), int(detail), tau_u, tau_r, tuple(sig), tuple(nxt))
 
     def step(self, t: float, Ts: float, xs, cs):

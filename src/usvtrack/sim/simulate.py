@@ -9,40 +9,42 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..config import Scenario, load_config
+from ..core.component import SLOTS, Parts
 from ..core.params import ConfigError
 from .compose import loop_module
 from .layout import N_CHATTER, N_INFO, N_WINDOWS, RMS_WINDOW, Layout
 from .result import Result
 
-__all__ = ["simulate", "KernelArgs", "kernel_args", "run_kernel"]
+__all__ = ["simulate", "Case", "KernelArgs", "kernel_args", "run_kernel"]
+
+
+class Case(NamedTuple):
+    """A case's arguments to the loop's kernels, by name: what may differ between the cases
+    of one compiled call (a batch's row, :mod:`usvtrack.sim.flat`)."""
+
+    #: the vessel's initial ``(x, y, ψ, u, v, r)``
+    eta_nu0: tuple
+    #: the components' kernel parameters, a field per slot
+    #: (:data:`usvtrack.core.component.Parts`)
+    parts: Parts
+    #: the nominal ``(m11, m22, m33)`` the law is told
+    pm: tuple
+    #: the prescribed bound's parameters (15): a property of the scenario, not of a component
+    pf: tuple
+    #: |u|, |v|, |r| or a command beyond it: diverged (``simulation.divergence_bound``)
+    bound: float
+    #: whether reaching the bound ends the run (the law declares it enforces the bound)
+    stop_at_bound: bool
 
 
 class KernelArgs(NamedTuple):
-    """A scenario as the tuples and scalars of :func:`usvtrack.sim.loop.run_loop`, in its
-    argument order."""
+    """A scenario as the arguments of :func:`usvtrack.sim.loop.run_loop`."""
 
-    eta_nu0: tuple
-    pv: tuple
-    pr: tuple
-    pd: tuple
-    pa: tuple
-    pqu: tuple
-    pqr: tuple
-    pl: tuple
-    pt: tuple
-    pc: tuple
-    pm: tuple
-    pf: tuple
+    case: Case
     Ts: float
     N: int
     log_every: int
     k_win: int
-    bound: float
-    stop_at_bound: bool
-
-
-def _kp(s: Scenario, attr: str) -> tuple:
-    return s.component(attr).kernel_params(getattr(s, attr), s)
 
 
 def kernel_args(s: Scenario) -> KernelArgs:
@@ -53,13 +55,11 @@ def kernel_args(s: Scenario) -> KernelArgs:
     N = sim.n_steps
     k_win = max(0, N - int(round(RMS_WINDOW / sim.Ts)))
     ctrl = s.component("controller")
-    pm = ctrl.nominal(s.controller, s)
-    return KernelArgs(eta_nu0, _kp(s, "vessel"), _kp(s, "reference"), _kp(s, "disturbance"),
-                      _kp(s, "actuator"), _kp(s, "quantizer_u"), _kp(s, "quantizer_r"),
-                      _kp(s, "link"), _kp(s, "thruster"),
-                      _kp(s, "controller"), pm, s.performance.kernel_params(),
-                      float(sim.Ts), int(N), int(sim.log_every), int(k_win),
-                      float(sim.divergence_bound), bool(ctrl.stops_at_bound(s.controller)))
+    parts = Parts(*(s.component(slot.attr).kernel_params(getattr(s, slot.attr), s)
+                    for slot in SLOTS))
+    case = Case(eta_nu0, parts, ctrl.nominal(s.controller, s), s.performance.kernel_params(),
+                float(sim.divergence_bound), bool(ctrl.stops_at_bound(s.controller)))
+    return KernelArgs(case, float(sim.Ts), int(N), int(sim.log_every), int(k_win))
 
 
 def available_memory() -> int:
