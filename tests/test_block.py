@@ -179,7 +179,7 @@ def test_block_gives_the_bits_of_case_after_case_with_the_rbf_direct_sum():
     cases = _cases("paper-I", 40, 3.0)
     w = cases[0].rbf.widths
     wide = tuple(x * (1.0 + 0.1 * j) for j, x in enumerate(w))
-    cases = [c.replace(rbf=c.rbf.replace(widths=wide)) for c in cases]
+    cases = [c.replace(controller=c.controller.replace(widths=wide)) for c in cases]
     assert cases[0].rbf.lattice[0] == 0.0
     assert len(cases[0].rbf.kernel_params()) == 9 + 5 * cases[0].rbf.m
     (i1, s1, c1, _), (i2, s2, c2, _), _mod = _both(cases)

@@ -459,3 +459,18 @@ def test_docs_code_blocks_run():
     assert blocks
     code = "\n".join(blocks)
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, capture_output=True)
+
+
+def test_a_new_law_does_not_enforce_the_bound_unless_it_says_so():
+    """The bound is the scenario's requirement, judged for every law; only a law that declares
+    ``bounded = True`` is stopped by it (the paper's and the robust law)."""
+    from usvtrack.control.openloop import open_loop_init, open_loop_step
+
+    class Plain(usvtrack.Controller):
+        name = "plain"
+        params_class = OpenLoopParams
+        kernels = {"init": open_loop_init, "step": open_loop_step}
+
+    assert not Plain.stops_at_bound(OpenLoopParams())
+    bounded = {n for n, c in usvtrack.components()["controller"].items() if c.bounded}
+    assert bounded == {"paper", "robust"}

@@ -40,9 +40,28 @@ def test_template_is_commented_and_complete():
     assert "# (22) gain on R_t" in text and "range (0, 1)" in text
     data = tomllib.loads(text)
     assert set(data) == {"scenario", "vessel", "reference", "initial", "disturbance", "performance",
-                         "controller", "rbf", "quantizer", "actuator", "link", "thruster",
-                         "simulation"}
-    assert len(data["rbf"]["centres"]) == 7
+                         "controller", "quantizer", "actuator", "link", "thruster", "simulation"}
+    assert len(data["controller"]["centres"]) == 7  # the law's own network (7)-(8)
+
+
+def test_a_law_without_a_network_writes_none():
+    """The RBF network belongs to the laws that use it: a pid-los scenario has no centres."""
+    s = paper_scenario("I").set("controller.name", "pid-los")
+    assert "centres" not in dumps(s) and "[rbf]" not in dumps(s) and s.rbf is None
+
+
+def test_an_rbf_table_of_0_2_still_loads():
+    """0.2 wrote an [rbf] table into every file: its keys are the law's network (the same
+    scenario), ignored for a law without one (as they always were); both forms at once is an
+    error."""
+    net = "[rbf]\ncentres = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]\nwidths = [1.0, 2.0]\n"
+    old = loads(net)
+    assert old.controller.widths == (1.0, 2.0) and old.rbf.m == 2
+    assert loads(dumps(old)) == old and "[rbf]" not in dumps(old)
+    pid = '[controller]\nname = "pid-los"\n'
+    assert loads(pid + net) == loads(pid)
+    with pytest.raises(ConfigError, match="rbf.widths = .*not both"):
+        loads("[controller]\nwidths = [1.0, 2.0]\n" + net)
 
 
 def test_missing_keys_take_defaults():
@@ -74,6 +93,9 @@ BAD = [
     ("[rbf]\nwidths = [1.0]\n", "rbf.widths", "one width per centre"),
     ("[rbf]\ncentres = [[0.0, 0.0]]\nwidths = [1.0]\n", "rbf.centres[0]", "3 numbers"),
     ("[rbf]\ncentres = [[0.0, 0.0, 0.0]]\nwidths = [-1.0]\n", "rbf.widths[0]", "> 0"),
+    ("[controller]\nwidths = [1.0]\n", "controller.widths", "one width per centre"),
+    ("[controller]\ncentres = [[0.0, 0.0]]\nwidths = [1.0]\n", "controller.centres[0]",
+     "3 numbers"),
     ("[extra]\na = 1\n", "extra", "unknown section"),
     ("[initial]\nx = inf\n", "initial.x", "finite"),
     ("initial = 3\n", "initial", "must be a table"),
@@ -111,3 +133,21 @@ def test_params_are_frozen():
 def test_api_surface():
     for name in ("simulate", "paper_scenario", "load_config", "quantize", "Result"):
         assert hasattr(usvtrack, name)
+
+
+def test_no_preset_is_built_when_a_scenario_is_constructed():
+    """Construction validates, nothing more; the -modified naming happens where a file or a
+    change is loaded (loads, set, replace), once."""
+    import usvtrack.config as cfg
+    from usvtrack.models.disturbance import SinusoidParams
+
+    cfg._preset_dicts.clear()
+    s = cfg.Scenario(name="paper-I", disturbance=SinusoidParams(k_d=0.02))
+    assert s.name == "paper-I" and not cfg._preset_dicts
+    t = paper_scenario("I").set("disturbance.k_d", 0.02)
+    assert t.name == "paper-I-modified" and t.description == (
+        "paper-I with disturbance.k_d changed")
+    assert t.set("disturbance.k_d", 0.03).name == "paper-I-modified"
+    assert paper_scenario("I").replace(name="paper-I").name == "paper-I"  # no change
+    assert loads(dumps(s)).name == "paper-I-modified"  # a file of the changed scenario
+    assert loads(dumps(paper_scenario("II"))).name == "paper-II"

@@ -9,8 +9,9 @@ holds that component's parameters::
     [initial]       η(0), ν(0)
     [disturbance]   kind = "sinusoid" (73) | "none" | "current" | "gauss-markov" | "waves"
     [performance]   the prescribed bound b1(t) (15)
-    [controller]    name = "paper" | "robust" | "open-loop" and the law's gains
-    [rbf]           centres and widths of the RBF network (7)–(8) of the paper's law
+    [controller]    name = "paper" | "robust" | "adaptive-nn" | "pid-los" | "backstepping" |
+                    "smc" | "open-loop" | "zigzag" and the law's parameters (the paper's laws:
+                    their gains and the centres and widths of their RBF network (7)–(8))
     [quantizer.u]   kind = "hlq" | "log" | "none", delta, tau_min (surge force)
     [quantizer.r]   the same for the yaw moment
     [actuator]      kind = "saturation" | "rate-limit": limits before the quantizers (off in the
@@ -23,7 +24,9 @@ holds that component's parameters::
 Missing keys take the chosen component's defaults; unknown names and keys, wrong types and values
 out of range are errors (:class:`~usvtrack.core.params.ConfigError`) naming the field, the value
 and what is allowed. A component can also be named ``"package.module:Class"`` (see
-``docs/components.md``). Files of earlier versions, with a ``[target]`` table, still load.
+``docs/components.md``). Files of earlier versions still load: a ``[target]`` table (0.1) is
+``[reference] kind = "target"``, an ``[rbf]`` table (0.1, 0.2) holds the ``centres`` and
+``widths`` of the law's network (ignored for a law that has none, as it always was).
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ from typing import Any
 
 from .control import CONTROLLERS, QUANTIZERS
 from .control.funnel import PerformanceParams
-from .control.rbf import RBFParams
+from .control.rbf import PAPER_CENTRES, PAPER_WIDTHS, check_network
 from .core.component import SLOTS, Component, Slot, component_of, set_example_scenario
 from .core.params import ConfigError, Params, param
 from .models.combined import CombinedParams, is_combination, params_from_table, select, switch
@@ -96,17 +99,18 @@ class SimulationParams(Params):
 _SLOT = {s.attr: s for s in SLOTS}
 _BY_TABLE = {s.table: s for s in SLOTS}
 #: tables that hold one fixed parameter class
-_PLAIN = {"initial": "initial", "performance": "performance", "rbf": "rbf",
-          "simulation": "simulation"}
+_PLAIN = {"initial": "initial", "performance": "performance", "simulation": "simulation"}
 #: where the fixed tables go in a file: after the slot named, ``simulation`` last
-_PLAIN_AFTER = {"reference": "initial", "disturbance": "performance", "controller": "rbf"}
+_PLAIN_AFTER = {"reference": "initial", "disturbance": "performance"}
 #: a file's parts in order: the slots of :data:`usvtrack.core.component.SLOTS` with the fixed
 #: tables among them
 _ORDER = tuple(a for slot in SLOTS for a in (slot.attr, _PLAIN_AFTER.get(slot.attr)) if a) + (
     "simulation",)
 _SECTIONS = ("scenario",) + tuple(dict.fromkeys(
     t for a in _ORDER for t in ((_SLOT[a].table.split(".")[0],) if a in _SLOT else (a,))
-    + (("target",) if a == "reference" else ())))
+    + (("target",) if a == "reference" else ()) + (("rbf",) if a == "controller" else ())))
+#: the tables of earlier versions, read into today's: table -> where it went
+_LEGACY = {"target": "reference", "rbf": "controller"}
 
 
 def _default_params(slot: Slot):
@@ -138,7 +142,6 @@ class Scenario:
     description: str = ""
     initial: InitialState = field(default_factory=InitialState)
     performance: PerformanceParams = field(default_factory=PerformanceParams)
-    rbf: RBFParams = field(default_factory=RBFParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
 
     def __post_init__(self) -> None:
@@ -154,23 +157,30 @@ class Scenario:
                 "performance.b0", self.b1_0,
                 f"must be > R_e(0) = {self.R_e0:.6g} (initial distance to the target): "
                 "(15) needs b1(0) > R_e(0)")
-        self._unclaim_preset_name()
 
-    def _unclaim_preset_name(self) -> None:
-        """A scenario named after a preset but differing from it is renamed
-        ``<preset>-modified``, with a description that says what was changed."""
+    def _unclaimed(self) -> Scenario:
+        """This scenario, or, if it is named after a preset but differs from it, a copy
+        renamed ``<preset>-modified`` with a description that says what was changed: applied
+        where a file or a change is loaded (:meth:`from_dict`, :meth:`replace`,
+        :meth:`set_all`), once."""
         ref = _preset_dict(self.name)
         if ref is None:
-            return
+            return self
         mine = self.to_dict()
         del mine["scenario"]
         mine["simulation"]["log_every"] = ref["simulation"]["log_every"]  # records, no physics
         changed = _changed_paths(ref, mine)
-        if changed:
-            shown = ", ".join(changed[:4]) + (f" and {len(changed) - 4} more"
-                                              if len(changed) > 4 else "")
-            object.__setattr__(self, "description", f"{self.name} with {shown} changed")
-            object.__setattr__(self, "name", f"{self.name}-modified")
+        if not changed:
+            return self
+        shown = ", ".join(changed[:4]) + (f" and {len(changed) - 4} more"
+                                          if len(changed) > 4 else "")
+        return dataclasses.replace(self, name=f"{self.name}-modified",
+                                   description=f"{self.name} with {shown} changed")
+
+    @property
+    def rbf(self) -> Params | None:
+        """The law's RBF network (7)-(8), if it has one (the ``[rbf]`` table of 0.2)."""
+        return getattr(self.controller, "rbf", None)
 
     def component(self, attr: str) -> type[Component]:
         """The component in slot ``attr`` (``"vessel"``, ``"controller"``, ``"quantizer_u"`` …)."""
@@ -214,8 +224,9 @@ class Scenario:
         return self.performance.b0
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with some parts replaced (validated again)."""
-        return dataclasses.replace(self, **changes)
+        """A copy with some parts replaced (validated again; a preset's name changed away from
+        it becomes ``<preset>-modified``)."""
+        return dataclasses.replace(self, **changes)._unclaimed()
 
     def to_dict(self) -> dict[str, Any]:
         """Nested plain dict in the TOML layout."""
@@ -250,7 +261,7 @@ class Scenario:
         for k, v in (("name", name), ("description", desc)):
             if not isinstance(v, str):
                 raise ConfigError(f"scenario.{k}", v, "must be a string")
-        data = _legacy_target(data)
+        data = _legacy_tables(data)
         quant = _table(data, "quantizer")
         for key in quant:
             if key not in ("u", "r"):
@@ -265,7 +276,7 @@ class Scenario:
             parts[slot.attr] = _component_params(slot, table)
         for attr, section in _PLAIN.items():
             parts[attr] = _PLAIN_CLASSES[attr].from_dict(_table(data, section))
-        return cls(name=name, description=desc, **parts)
+        return cls(name=name, description=desc, **parts)._unclaimed()
 
     def set(self, path: str, value: Any) -> Scenario:
         """A copy with the field at dotted ``path`` set (``disturbance.k_d``,
@@ -276,6 +287,10 @@ class Scenario:
 
     def set_all(self, changes: list[tuple[str, Any]]) -> Scenario:
         """:meth:`set` for several dotted paths at once (in order; each part built once)."""
+        return self._set_all(changes)._unclaimed()
+
+    def _set_all(self, changes: list[tuple[str, Any]]) -> Scenario:
+        """:meth:`set_all` without the renaming (presets are built with it)."""
         s = self
         grouped: dict[str, dict[str, Any]] = {}
         for path, value in changes:
@@ -283,7 +298,8 @@ class Scenario:
             if select is not None:  # another component: switch now, in order
                 s = s._with(grouped)
                 grouped = {}
-                s = s.replace(**{attr: _switched(getattr(s, attr), select, _SLOT[attr])})
+                s = dataclasses.replace(
+                    s, **{attr: _switched(getattr(s, attr), select, _SLOT[attr])})
             else:
                 grouped.setdefault(attr, {})[key] = value
         return s._with(grouped)
@@ -291,8 +307,8 @@ class Scenario:
     def _with(self, grouped: dict[str, dict[str, Any]]) -> Scenario:
         if not grouped:
             return self
-        return self.replace(**{attr: getattr(self, attr).replace(**kv)
-                               for attr, kv in grouped.items()})
+        return dataclasses.replace(self, **{attr: getattr(self, attr).replace(**kv)
+                                            for attr, kv in grouped.items()})
 
     def field_meta(self, path: str, value: Any = 0.0) -> dict[str, Any]:
         """The metadata (range, unit, kind: :func:`usvtrack.core.params.param`) of the field at
@@ -303,7 +319,7 @@ class Scenario:
     def _locate(self, path: str, value: Any) -> tuple[str, str, type[Component] | None]:
         """``(attribute, key, component to switch to or None)`` of a dotted path."""
         table, _, key = path.rpartition(".")
-        table = "reference" if table == "target" else table
+        table = _LEGACY.get(table, table)
         head, _, part = table.partition(".")
         if table not in _BY_TABLE and head in _BY_TABLE:  # a part of a combination
             table, key = head, f"{part}.{key}"
@@ -340,20 +356,38 @@ set_example_scenario(_example_of)
 
 _PLAIN_CLASSES: dict[str, type[Params]] = {"initial": InitialState,
                                            "performance": PerformanceParams,
-                                           "rbf": RBFParams, "simulation": SimulationParams}
+                                           "simulation": SimulationParams}
 
 
-def _legacy_target(data: dict[str, Any]) -> dict[str, Any]:
-    """Files of earlier versions: ``[target]`` is ``[reference] kind = "target"``."""
-    if "target" not in data:
-        return data
-    if "reference" in data:
-        raise ConfigError("target", data["target"],
-                          "give either [reference] or the older [target], not both")
+def _legacy_tables(data: dict[str, Any]) -> dict[str, Any]:
+    """Files of earlier versions: ``[target]`` (0.1) is ``[reference] kind = "target"``; the
+    keys of ``[rbf]`` (0.1, 0.2: a table of every scenario) go to the law's own network, and
+    are dropped for a law that has none (they never acted on one)."""
     data = dict(data)
-    target = _table(data, "target")
-    data["reference"] = {"kind": "target", **target}
-    del data["target"]
+    if "target" in data:
+        if "reference" in data:
+            raise ConfigError("target", data["target"],
+                              "give either [reference] or the older [target], not both")
+        data["reference"] = {"kind": "target", **_table(data, "target")}
+        del data["target"]
+    if "rbf" in data:
+        rbf = _table(data, "rbf")
+        ctrl = dict(_table(data, "controller"))
+        for key in rbf:
+            if key not in ("centres", "widths"):
+                raise ConfigError(f"rbf.{key}", rbf[key],
+                                  "unknown key; allowed keys: centres, widths")
+        check_network(rbf.get("centres", PAPER_CENTRES), rbf.get("widths", PAPER_WIDTHS), "rbf")
+        law = _SLOT["controller"].registry.get(ctrl.get("name", _SLOT["controller"].default),
+                                               "controller.name")
+        if {"centres", "widths"} <= set(law.params_class.field_names()):
+            for key, value in rbf.items():
+                if key in ctrl:
+                    raise ConfigError(f"rbf.{key}", value, f"give either controller.{key} or "
+                                      "the older [rbf] table, not both")
+                ctrl[key] = value
+            data["controller"] = ctrl
+        del data["rbf"]
     return data
 
 
@@ -494,7 +528,6 @@ def paper_scenario(which: str, quantizer: str = "hlq", controller: str = "paper"
 
 _PRESET_NAME = re.compile(r"^(paper|robust|supply)-(I|II|III|IV)(?:-(log|none))?$")
 _preset_dicts: dict[str, dict[str, Any]] = {}
-_making_preset: list[bool] = [False]
 
 
 def _preset_dict(name: str) -> dict[str, Any] | None:
@@ -502,16 +535,11 @@ def _preset_dict(name: str) -> dict[str, Any] | None:
     …), or None."""
     m = _PRESET_NAME.match(name)
     world = name in _WORLD
-    if (m is None and not world) or _making_preset[0] or (m and m.group(1) == "supply"
-                                                          and m.group(3)):
+    if (m is None and not world) or (m and m.group(1) == "supply" and m.group(3)):
         return None
-    if name not in _preset_dicts:
-        _making_preset[0] = True
-        try:
-            d = (preset(name) if world or m.group(1) == "supply" else paper_scenario(
-                m.group(2), quantizer=m.group(3) or "hlq", controller=m.group(1))).to_dict()
-        finally:
-            _making_preset[0] = False
+    if name not in _preset_dicts:  # presets are built without renaming: no recursion
+        d = (preset(name) if world or m.group(1) == "supply" else paper_scenario(
+            m.group(2), quantizer=m.group(3) or "hlq", controller=m.group(1))).to_dict()
         del d["scenario"]
         _preset_dicts[name] = d
     return _preset_dicts[name]
@@ -580,12 +608,12 @@ def _world_preset(name: str) -> Scenario:
     initial point on its initial heading, and a bound that starts and ends where it is
     feasible for the vessel's size."""
     desc, changes, (dx, dy), T, b0, b_inf = _WORLD[name]
-    s = paper_scenario("I").set_all(changes())
+    s = paper_scenario("I")._set_all(changes())
     x_d, y_d, psi_d = s.eta_d0
-    return s.replace(name=name, description=desc,
-                     initial=s.initial.replace(x=x_d + dx, y=y_d + dy, psi=psi_d),
-                     performance=s.performance.replace(b0=b0, b_inf=b_inf),
-                     simulation=s.simulation.replace(T=T))
+    return dataclasses.replace(s, name=name, description=desc,
+                               initial=s.initial.replace(x=x_d + dx, y=y_d + dy, psi=psi_d),
+                               performance=s.performance.replace(b0=b0, b_inf=b_inf),
+                               simulation=s.simulation.replace(T=T))
 
 
 def preset(name: str) -> Scenario:
@@ -596,22 +624,11 @@ def preset(name: str) -> Scenario:
     if name not in PRESETS:
         raise ConfigError("preset", name, f"unknown preset; known: {', '.join(PRESETS)}")
     if name in _WORLD:
-        flag = _making_preset[0]
-        _making_preset[0] = True
-        try:
-            return _world_preset(name)
-        finally:
-            _making_preset[0] = flag
+        return _world_preset(name)
     if name.startswith("supply-"):
-        flag = _making_preset[0]
-        _making_preset[0] = True
-        try:
-            base = paper_scenario(name.removeprefix("supply-"))
-            s = base.set("vessel.model", "supply")
-        finally:
-            _making_preset[0] = flag
+        s = paper_scenario(name.removeprefix("supply-"))._set_all([("vessel.model", "supply")])
         key = name.removeprefix("supply-")
-        return s.replace(name=name, description=(
+        return dataclasses.replace(s, name=name, description=(
             f"Scenario {key} of Jiang et al. (2021) on the supply vessel (m23 = -0.0744, d23, "
             "d32 restored), the paper's law unchanged (it assumes the diagonal model)"))
     return paper_scenario(name)
@@ -715,9 +732,9 @@ def dumps(s: Scenario, minimal: bool = False) -> str:
     ]
     plain_notes = {
         "initial": "Initial state; R_e(0) must be < performance.b0.",
-        "performance": "b1(t) = (b0 - b_inf) exp(-l t) + b_inf  (15); R_e must stay < b1(t).",
-        "rbf": "RBF network (7)-(8) of the paper's law; only the scalar bounds beta_hat are "
-               "learned (MLP).",
+        "performance": "b1(t) = (b0 - b_inf) exp(-l t) + b_inf  (15); R_e must stay < b1(t): "
+                       "the requirement every law is judged against (a law that enforces it "
+                       "ends the run there).",
         "simulation": "Sampled data: controller, quantizers, filters, estimates at Ts; "
                       "zero-order hold; RK4 plant.",
     }

@@ -30,7 +30,7 @@ from ..core.status import D_COMPONENT, D_NONE, D_RN, OK, PP_VIOLATED, SINGULAR
 from ..models.reference import los_errors, wrap_angle
 from . import funnel
 from .guidance import sideslip
-from .rbf import rbf_norm
+from .rbf import PAPER_CENTRES, PAPER_WIDTHS, RBFParams, check_network, rbf_norm
 
 __all__ = ["PaperLaw", "RobustLaw", "PaperControllerParams", "RobustControllerParams",
            "STATE_NAMES", "SIGNAL_NAMES", "paper_init", "paper_step"]
@@ -104,6 +104,23 @@ class PaperControllerParams(Params):
     transform: str = param("tangent", kind=str, choices=("tangent", "none"),
                            doc="'tangent': (16)-(19); 'none': the same law on R_e itself "
                            "(V1 = R_e^2/2, no prescribed bound), for comparison")
+    centres: tuple = param(PAPER_CENTRES, kind=tuple,
+                           doc="(7)-(8) RBF network: m centres [u, v, r], one per row")
+    widths: tuple = param(PAPER_WIDTHS, kind=tuple, doc="(7)-(8) RBF network: m widths sigma_j > 0")
+
+    def validate(self) -> None:
+        centres, widths = check_network(self.centres, self.widths, self.section)
+        object.__setattr__(self, "centres", centres)
+        object.__setattr__(self, "widths", widths)
+
+    @property
+    def rbf(self) -> RBFParams:
+        """The law's RBF network (7)-(8): its centres and widths (made once per object)."""
+        net = self.__dict__.get("_rbf")
+        if net is None:
+            net = RBFParams(centres=self.centres, widths=self.widths)
+            object.__setattr__(self, "_rbf", net)
+        return net
 
     def robust_switches(self) -> tuple[float, ...]:
         """The robust switches in kernel order (all off: the paper's law)."""
@@ -162,6 +179,7 @@ class RobustControllerParams(PaperControllerParams):
         return tuple(float(getattr(self, n)) for n in _ROBUST)
 
     def validate(self) -> None:
+        super().validate()
         if self.projection and not self.lambda_lo <= self.lambda_hi:
             raise ConfigError("controller.lambda_hi", self.lambda_hi,
                               f"must be >= controller.lambda_lo = {self.lambda_lo:g}")
@@ -380,6 +398,8 @@ class PaperLaw(Controller):
                    "quantizer compensation")
     source = "Jiang, Mao, Su, Zheng, Symmetry 2021, 13, 2208, (22)-(59)"
     params_class = PaperControllerParams
+    #: the law enforces the prescribed bound (15): a run ends when R_n reaches 1
+    bounded = True
     state_names = STATE_NAMES
     signal_names = SIGNAL_NAMES
     kernels = {"init": paper_init, "step": paper_step}
@@ -393,7 +413,7 @@ class PaperLaw(Controller):
     @classmethod
     def kernel_params(cls, params: PaperControllerParams, scenario: Any) -> tuple:
         Ts = scenario.simulation.Ts
-        return params.kernel_params() + (float(Ts),), scenario.rbf.kernel_params()
+        return params.kernel_params() + (float(Ts),), params.rbf.kernel_params()
 
     @classmethod
     def nominal(cls, params: PaperControllerParams, scenario: Any) -> tuple[float, float, float]:

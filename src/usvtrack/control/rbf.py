@@ -16,10 +16,38 @@ from ..core import vmath
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
 
-__all__ = ["RBFParams", "rbf_norm", "feature_norm"]
+__all__ = ["RBFParams", "rbf_norm", "feature_norm", "check_network", "PAPER_CENTRES",
+           "PAPER_WIDTHS"]
 
 PAPER_CENTRES = tuple(tuple(0.5 * (j - 4) for _ in range(3)) for j in range(1, 8))
 PAPER_WIDTHS = (1.0,) * 7
+
+
+def check_network(centres, widths, where: str) -> tuple[tuple, tuple]:
+    """``(centres, widths)`` as tuples of floats, or a ConfigError at ``<where>.centres`` /
+    ``<where>.widths``: at least one centre of 3 finite numbers, one finite width > 0 each."""
+    if len(centres) == 0:
+        raise ConfigError(f"{where}.centres", list(centres), "must hold at least one centre")
+    rows = []
+    for j, c in enumerate(centres):
+        if isinstance(c, (str, bytes)) or not hasattr(c, "__len__") or len(c) != 3:
+            raise ConfigError(f"{where}.centres[{j}]", c, "must be a list of 3 numbers [u, v, r]")
+        row = []
+        for x in c:
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise ConfigError(f"{where}.centres[{j}]", list(c), "must be 3 finite numbers")
+            row.append(float(x))
+        rows.append(tuple(row))
+    if len(widths) != len(rows):
+        raise ConfigError(f"{where}.widths", list(widths),
+                          f"must hold one width per centre ({len(rows)})")
+    ws = []
+    for j, w in enumerate(widths):
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not (w > 0) \
+                or not math.isfinite(w):
+            raise ConfigError(f"{where}.widths[{j}]", w, "must be a finite number > 0")
+        ws.append(float(w))
+    return tuple(rows), tuple(ws)
 
 
 @dataclass(frozen=True)
@@ -31,29 +59,9 @@ class RBFParams(Params):
     widths: tuple = param(PAPER_WIDTHS, kind=tuple, doc="m widths sigma_j > 0")
 
     def validate(self) -> None:
-        if len(self.centres) == 0:
-            raise ConfigError("rbf.centres", list(self.centres), "must hold at least one centre")
-        rows = []
-        for j, c in enumerate(self.centres):
-            if isinstance(c, (str, bytes)) or not hasattr(c, "__len__") or len(c) != 3:
-                raise ConfigError(f"rbf.centres[{j}]", c, "must be a list of 3 numbers [u, v, r]")
-            row = []
-            for x in c:
-                if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-                    raise ConfigError(f"rbf.centres[{j}]", list(c), "must be 3 finite numbers")
-                row.append(float(x))
-            rows.append(tuple(row))
-        object.__setattr__(self, "centres", tuple(rows))
-        if len(self.widths) != len(self.centres):
-            raise ConfigError("rbf.widths", list(self.widths),
-                              f"must hold one width per centre ({len(self.centres)})")
-        ws = []
-        for j, w in enumerate(self.widths):
-            if isinstance(w, bool) or not isinstance(w, (int, float)) or not (w > 0) \
-                    or not math.isfinite(w):
-                raise ConfigError(f"rbf.widths[{j}]", w, "must be a finite number > 0")
-            ws.append(float(w))
-        object.__setattr__(self, "widths", tuple(ws))
+        centres, widths = check_network(self.centres, self.widths, self.section)
+        object.__setattr__(self, "centres", centres)
+        object.__setattr__(self, "widths", widths)
 
     @property
     def m(self) -> int:

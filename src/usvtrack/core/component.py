@@ -446,14 +446,16 @@ class Controller(Component):
     logged ``state_names``; nothing is hidden).
 
     Kernels, with ``eta_nu = (x, y, ψ, u, v, r)`` measured, ``ref`` the reference output,
-    ``track = (x_e, y_e, R_e, b1, ḃ1)`` (position error (10) and the prescribed bound (15)),
+    ``track = (x_e, y_e, R_e, b1, ḃ1)`` (position error (10) and the prescribed bound (15), a
+    property of the scenario: every law is judged against it, and a law that enforces it says so
+    with ``bounded = True``),
     ``pm = (m11, m22, m33)`` the nominal model and ``pk`` the kernel parameters:
 
     * ``init(t, eta_nu, ref, track, pm, pk) -> (status, detail, state)``
     * ``step(t, Ts, eta_nu, ref, track, state, pm, pk) -> (status, detail, tau_u, tau_r,
       signals, next_state)`` — ``signals`` in the order of ``signal_names``.
 
-    ``status``/``detail`` are :class:`usvtrack.sim.layout.Status` and ``Detail`` codes; a
+    ``status``/``detail`` are :class:`usvtrack.core.status.Status` and ``Detail`` codes; a
     controller's own failure details (codes ≥ 16) are declared in ``failures``.
     """
 
@@ -465,8 +467,11 @@ class Controller(Component):
     #: equations of the commands and of the state updates, named in diagnoses
     command_equation: ClassVar[str] = "the control law"
     state_equation: ClassVar[str] = "the controller's state update"
-    #: False: the prescribed bound is not this law's concern (R_e(0) < b0 is not required)
-    bounded: ClassVar[bool] = True
+    #: True: the law enforces the prescribed bound (15) — the scenario's requirement, which
+    #: every law's run is judged against (its R_n, max R_n and verdict) — so R_e(0) < b0 is
+    #: required and a run ends when R_n reaches 1. False (the default: a new law does not
+    #: enforce the bound unless it says so): the run goes on past it.
+    bounded: ClassVar[bool] = False
     #: the gains a fair tuning may search: field -> (low, high, "log" | "linear"), inside the
     #: field's valid range (``usvtrack tune``); empty: the law is not tuned
     tuning: ClassVar[dict[str, tuple[float, float, str]]] = {}
