@@ -4,9 +4,12 @@
 ``python benchmarks/bits.py --write FILE`` records the hashes of this checkout;
 ``python benchmarks/bits.py --check FILE`` runs the same cases and prints, run by run, whether
 record and summary are identical (exit 1 if any differs). The cases: every preset, the paper's
-and the robust law's four scenarios with the log quantizer and with none, and every scenario
-file in ``examples/``. Hashes are of this machine's floating point: compare files made on one
-machine.
+and the robust law's four scenarios with the log quantizer and with none, every controller on
+Scenario I for 40 s with the HLQ and with none, and every scenario file in ``examples/``.
+Hashes are of this machine's floating point: compare files made on one machine.
+``bits_ea53be2.json`` holds the hashes of commit ea53be2 (before the refactoring of the issue
+"One sample, one slot table, checked contracts"), made on the 2-core x86_64 VM of that
+session; every commit of the refactoring checked identical against it there.
 """
 
 from __future__ import annotations

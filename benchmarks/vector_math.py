@@ -52,8 +52,8 @@ import _sample_kernels as S
 import usvtrack
 from usvtrack.core import vmath
 from usvtrack.core.jit import unflatten
-from usvtrack.models.reference import target_rhs
-from usvtrack.models.vessel import paper_rhs
+from usvtrack.models.paper_vessel import paper_rhs
+from usvtrack.models.target import target_rhs
 from usvtrack.sim.simulate import kernel_args
 
 

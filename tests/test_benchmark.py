@@ -154,18 +154,17 @@ def test_tuning_writes_the_best_candidate_and_resumes(tmp_path):
     r = run_tuning("paper", "quick", out, candidates=4, seed=3, workers=1)
     text = (out / "tuned.toml").read_text()
     assert "training scenarios: paper-I" in text and 'name = "paper"' in text
-    if r["improved"]:
-        assert r["score"] < r["default_score"]
-        for k, v in r["gains"].items():
-            assert f"{k} = {v!r}" in text
-            lo, hi, _ = usvtrack.CONTROLLERS.get("paper").tuning[k]
-            assert lo <= v <= hi
-    else:
-        assert "defaults are kept" in text
+    law = usvtrack.CONTROLLERS.get("paper")
+    assert r["improved"] == (r["score"] < r["default_score"]) == bool(r["gains"])
+    assert ("defaults are kept" in text) != r["improved"]
+    for k, v in r["gains"].items():
+        lo, hi, _ = law.tuning[k]
+        assert lo <= v <= hi
+    tuned = usvtrack.loads(text)  # the file's law is the defaults with the reported gains
+    assert tuned.controller == law.params_class().replace(**r["gains"])
+    assert math.isfinite(r["score"]) and math.isfinite(r["default_score"])
     again = run_tuning("paper", "quick", out, candidates=4, seed=3, workers=1)
     assert again == r
-    tuned = usvtrack.loads(text.replace("[controller]", "[controller]"))
-    assert tuned.controller_name == "paper" and math.isfinite(r["default_score"])
 
 
 def test_a_users_suite_file_with_its_own_scenario_file(tmp_path):

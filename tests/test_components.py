@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -474,3 +475,16 @@ def test_a_new_law_does_not_enforce_the_bound_unless_it_says_so():
     assert not Plain.stops_at_bound(OpenLoopParams())
     bounded = {n for n, c in usvtrack.components()["controller"].items() if c.bounded}
     assert bounded == {"paper", "robust"}
+
+
+def test_every_registered_component_is_in_the_docs_table():
+    """docs/components.md's table of kinds lists every built-in component of each kind (a new
+    component is documented by being added there), and nothing that is not registered."""
+    text = (ROOT / "docs" / "components.md").read_text(encoding="utf-8")
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and cells[0] in usvtrack.components():
+            rows[cells[0]] = set(re.findall(r"`([^`]+)`", cells[2]))
+    for kind, comps in usvtrack.components().items():
+        assert rows.get(kind) == set(comps), (kind, rows.get(kind), set(comps))

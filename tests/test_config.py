@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 import tomllib
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 import usvtrack
@@ -151,3 +153,20 @@ def test_no_preset_is_built_when_a_scenario_is_constructed():
     assert paper_scenario("I").replace(name="paper-I").name == "paper-I"  # no change
     assert loads(dumps(s)).name == "paper-I-modified"  # a file of the changed scenario
     assert loads(dumps(paper_scenario("II"))).name == "paper-II"
+
+
+@pytest.mark.parametrize("name", ["failure-orbit", "cs2-circle"])
+def test_a_file_written_by_0_2_gives_the_same_results(name):
+    """tests/data/v0_2 holds files as 0.2 wrote them (an [rbf] table, the network outside the
+    law): each is today's example's scenario, and runs to the same record and summary."""
+    root = Path(__file__).resolve().parent
+    old = usvtrack.load_config(root / "data" / "v0_2" / f"{name}.toml")
+    new = usvtrack.load_config(root.parent / "examples" / f"{name}.toml")
+    assert "[rbf]" in (root / "data" / "v0_2" / f"{name}.toml").read_text()
+    assert old == new
+    a, b = (usvtrack.simulate(s.set("simulation.T", 2.0)) for s in (old, new))
+    drop = ("wall_time",)
+    assert ({k: v for k, v in a.summary.items() if k not in drop}
+            == {k: v for k, v in b.summary.items() if k not in drop})
+    assert a.names == b.names
+    assert all(np.array_equal(a[n], b[n], equal_nan=True) for n in a.names)

@@ -116,6 +116,17 @@ def test_ctrl_c_during_a_run_leaves_nothing_half_written(tmp_path, delay):
     _no_partials(tmp_path)
 
 
+def _finished_some(out) -> bool:
+    """Whether the study's store exists and holds a finished case (read while it is written)."""
+    if not (out / STORE).exists():
+        return False
+    try:
+        with open_store(out) as store:
+            return len(store.finished()) > 0
+    except Exception:  # the store being created: not yet
+        return False
+
+
 @pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"),
                                              (signal.SIGTERM, 143, "terminated")])
 def test_a_signal_ends_a_sweep_with_one_line_and_a_resumable_store(tmp_path, sig, code, word):
@@ -125,9 +136,8 @@ def test_a_signal_ends_a_sweep_with_one_line_and_a_resumable_store(tmp_path, sig
     proc = _start(["sweep", p, "--out", out, "--workers", "2", "--chunk-size", "4",
                    "--no-progress"], tmp_path)
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (out / STORE).exists():
+    while time.monotonic() < deadline and not _finished_some(out):  # chunks stored, not a nap
         time.sleep(0.1)
-    time.sleep(1.5)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     if proc.returncode != code:  # say what the store holds: how far the study got, and how

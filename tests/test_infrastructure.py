@@ -47,7 +47,7 @@ def test_unusable_cache_falls_back_to_a_private_directory(tmp_path):
 
 def test_source_hash_covers_every_kernel_file_of_every_subpackage():
     files = {p.relative_to(jit.PACKAGE_ROOT).as_posix() for p in jit.kernel_sources()}
-    for f in ("core/jit.py", "core/trig.py", "models/vessel.py", "models/reference.py",
+    for f in ("core/jit.py", "core/trig.py", "models/paper_vessel.py", "models/target.py",
               "models/disturbance.py", "models/actuator.py", "control/paper.py",
               "control/quantizer.py", "control/rbf.py", "control/funnel.py",
               "control/openloop.py", "sim/loop.py"):

@@ -3,11 +3,13 @@ controller's nominal model as a choice of the scenario."""
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import usvtrack
@@ -90,6 +92,17 @@ def test_the_manoeuvre_command_writes_its_outputs(tmp_path):
                        text=True)
     assert r.returncode == 0, r.stderr
     assert "tactical_diameter" in r.stdout
+    nums = json.loads((out / "manoeuvre.json").read_text())
+    rec = pd.read_parquet(out / "timeseries.parquet")  # every 10th sample of the run
+    psi = np.abs(rec["psi"].to_numpy() - rec["psi"].iloc[0])
+    y = np.abs(rec["y"].to_numpy() - rec["y"].iloc[0])
+    k = int(np.flatnonzero(psi >= math.pi)[0])  # the transfer at 180 deg, read off the record
+    tactical = np.interp(math.pi, psi[k - 1:k + 1], y[k - 1:k + 1])
+    assert nums["tactical_diameter"] == pytest.approx(tactical, rel=1e-3)
+    last = rec[rec["t"] >= rec["t"].iloc[-1] - 2 * math.pi * nums["steady_diameter"] / 2
+               / nums["steady_speed"]]  # the last full turn: its extent is the diameter
+    assert nums["steady_diameter"] == pytest.approx(last["y"].max() - last["y"].min(), rel=0.02)
+    assert f"{nums['tactical_diameter']:.4g}" in r.stdout
     assert {"manoeuvre.json", "manoeuvre.md", "manoeuvre.png"} <= {p.name for p in
                                                                    out.iterdir()}
 

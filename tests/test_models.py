@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 
 import usvtrack
 from usvtrack.control.rbf import RBFParams, _is_lattice, feature_norm, rbf_norm
-from usvtrack.models import vessel
+from usvtrack.models import paper_vessel as vessel
 from usvtrack.models.disturbance import DisturbanceParams, sinusoid_stages
-from usvtrack.models.reference import (
+from usvtrack.models.target import (
     TargetParams,
     VirtualTarget,
     target_state,
@@ -107,7 +107,7 @@ def test_psi_r_dot_matches_numerical_derivative():
     tp = TargetParams()
     h = 1e-3
     traj = _integrate([-5, -5, 0.45, 0.4, 0.1, 0.02, *VirtualTarget.initial(tp)], h, 3000, Qu=0.05)
-    from usvtrack.models.reference import target_rhs
+    from usvtrack.models.target import target_rhs
 
     psi_r, rate = [], []
     for s in traj:

@@ -1,4 +1,4 @@
-"""The references of usvtrack.models.references, through their kernels: closed forms, rates
+"""The references of usvtrack.models.paths, through their kernels: closed forms, rates
 against finite differences, validation, and the kernel contract (finite tuples of the declared
 lengths, ``init == output(0)[:3]``, ``rhs == 0``)."""
 
@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usvtrack.core.params import ConfigError
-from usvtrack.models.references import (
+from usvtrack.models.paths import (
     Circle,
     CircleParams,
     CsvParams,

@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import usvtrack
-from usvtrack import Controller, Params, kernel, param
-from usvtrack.models.reference import wrap_angle
+from usvtrack import Controller, Params, kernel, param, wrap_angle
 
 OK = int(usvtrack.Status.OK)  # kernels return plain integer status codes
 NO_DETAIL = 0

@@ -13,8 +13,8 @@ paper_scenario("I") -> Scenario
 load_config(path) -> Scenario
 quantize(samples, delta, tau_min) -> ndarray
 components() -> {kind: {name: component class}}
-Vessel, Reference, Disturbance, Actuator, Quantizer, Link, Thruster, Controller, kernel — to
-write components
+Vessel, Reference, Disturbance, Actuator, Quantizer, Link, Thruster, Controller, kernel, Status,
+Detail, wrap_angle, no_state, keep_state — to write components
 """
 
 from __future__ import annotations
@@ -31,6 +31,8 @@ _LAZY = {
     "paper_scenario": "config", "CONTROLLERS": "control", "QUANTIZERS": "control",
     "quantize": "control.quantizer", "kernel": "core.jit", "ConfigError": "core.params",
     "Params": "core.params", "param": "core.params", "Status": "core.status",
+    "Detail": "core.status", "wrap_angle": "core.kernels", "no_state": "core.kernels",
+    "keep_state": "core.kernels",
     "iter_batch": "sim.batch", "simulate_batch": "sim.batch", "Result": "sim.result",
     "simulate": "sim.simulate",
     **{k: "core.component" for k in ("Actuator", "Controller", "Disturbance", "Link",
@@ -81,6 +83,7 @@ def components() -> dict[str, dict[str, type]]:
 
 
 __all__ = ["simulate", "simulate_batch", "iter_batch", "paper_scenario", "load_config", "loads",
-           "dumps", "quantize", "Result", "Scenario", "ConfigError", "Status", "components",
+           "dumps", "quantize", "Result", "Scenario", "ConfigError", "Status", "Detail",
+           "wrap_angle", "no_state", "keep_state", "components",
            "REGISTRIES", "Vessel", "Reference", "Disturbance", "Actuator", "Quantizer", "Link",
            "Thruster", "Controller", "Params", "param", "kernel", "__version__"]

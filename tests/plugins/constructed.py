@@ -83,3 +83,5 @@ class Kick(Controller):
     source = "tests"
     params_class = KickParams
     kernels = {"init": kick_init, "step": kick_step}
+    #: stopped at the bound, as a law that enforces it: the tests judge how it crosses
+    bounded = True

@@ -42,8 +42,8 @@ import numpy as np
 from ..core import vmath
 from ..core.component import Controller
 from ..core.jit import kernel
+from ..core.kernels import wrap_angle
 from ..core.params import Params, param
-from ..models.reference import wrap_angle
 
 __all__ = ["GuidanceParams", "GUIDANCE_FIELDS", "N_GUIDANCE", "G_DELTA", "G_CRAB", "G_KS",
            "G_UMAX", "U_BETA", "GUIDANCE_SIGNALS", "GUIDANCE_TUNING", "LOSBaseline",

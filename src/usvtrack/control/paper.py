@@ -25,9 +25,10 @@ import numpy as np
 from ..core import vmath
 from ..core.component import Controller
 from ..core.jit import kernel
+from ..core.kernels import wrap_angle
 from ..core.params import ConfigError, Params, param
 from ..core.status import D_COMPONENT, D_NONE, D_RN, OK, PP_VIOLATED, SINGULAR
-from ..models.reference import los_errors, wrap_angle
+from ..models.target import los_errors
 from . import funnel
 from .guidance import sideslip
 from .rbf import PAPER_CENTRES, PAPER_WIDTHS, RBFParams, check_network, rbf_norm

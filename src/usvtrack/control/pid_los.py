@@ -28,9 +28,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..core.jit import kernel
+from ..core.kernels import wrap_angle
 from ..core.params import param
 from ..core.status import D_NONE, OK
-from ..models.reference import wrap_angle
 from .guidance import (
     GUIDANCE_SIGNALS,
     GUIDANCE_TUNING,

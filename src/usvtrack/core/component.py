@@ -369,7 +369,8 @@ class Actuator(Component):
 
 
 class Quantizer(Component):
-    """The link of one channel to its thruster.
+    """What is sent of one channel's command (``Q(τ)``, e.g. the HLQ (4)-(6)); the link then
+    carries it to the thrusters.
 
     Kernels: ``init(p) -> state``; ``step(tau, state, p) -> (Q(tau), state)``.
     """

@@ -41,7 +41,7 @@ from numba.extending import overload
 __all__ = ["kernel", "inlined", "python_twin", "python_of", "python_version", "jit_disabled",
            "NO_JIT_ENV", "describe", "python_module", "quiet", "cache_dir", "source_hash",
            "all_finite", "store", "current_of", "unflatten", "load", "save", "n_numbers",
-           "write_once", "PACKAGE_ROOT"]
+           "write_once", "generated_module", "PACKAGE_ROOT"]
 
 #: the ``usvtrack`` package directory
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
@@ -77,6 +77,34 @@ def write_once(path: Path, text: str) -> None:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)
+
+
+def generated_module(folder: str, prefix: str, text: str, modules) -> types_.ModuleType:
+    """The module of generated kernel source ``text`` (a combination of components), written
+    once into ``<cache>/<folder>/<prefix>_<key>.py`` and imported from there, so that numba
+    caches its kernels like any source file's. ``key`` hashes the package's kernel sources
+    (:func:`source_hash`), ``text`` (which names the kernels it binds) and the source files of
+    ``modules`` (the bound kernels' modules) that live outside the package — a plug-in's
+    edit gives a new key — so no stale copy is ever reused. Imported once per process."""
+    h = hashlib.sha256(source_hash().encode())
+    h.update(text.encode())
+    for module in sorted(set(modules)):
+        path = getattr(sys.modules[module], "__file__", None)
+        if path and not Path(path).resolve().is_relative_to(PACKAGE_ROOT):
+            h.update(Path(path).read_bytes())
+    key = h.hexdigest()[:20]
+    name = f"usvtrack_{prefix}_{key}"
+    mod = sys.modules.get(name)
+    if mod is None:
+        import importlib.util
+
+        path = CACHE_DIR / folder / f"{prefix}_{key}.py"
+        write_once(path, text)
+        spec = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return mod
 
 
 def cache_dir() -> Path:

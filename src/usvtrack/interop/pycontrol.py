@@ -29,7 +29,7 @@ def to_nlsys(model: Scenario | Params | str, name: str | None = None) -> Any:
     ----------
     model : Scenario, vessel parameters, or str
         A scenario (its vessel is used), a preset name or TOML file, or the parameter object of
-        a vessel component (``usvtrack.models.vessel.VesselParams()``).
+        a vessel component (``usvtrack.models.paper_vessel.VesselParams()``).
     name : str, optional
         The system's name (default: the vessel component's).
 

@@ -13,14 +13,14 @@ from .actuator import Saturation
 from .current import Current
 from .disturbance import NoDisturbance, Sinusoid
 from .gauss_markov import GaussMarkov
+from .hulls import CyberShip2, SupplyVessel
 from .link import IdealLink, LossyLink
 from .otter import Otter
+from .paper_vessel import PaperVessel
+from .paths import Circle, CsvTrajectory, Lemniscate, Line, SinusoidPath, Waypoints
 from .rate_limit import RateLimited
-from .reference import VirtualTarget
-from .references import Circle, CsvTrajectory, Lemniscate, Line, SinusoidPath, Waypoints
+from .target import VirtualTarget
 from .thrusters import CyberShip2Thrusters, IdealThruster, OtterThrusters, ThrustLag
-from .vessel import PaperVessel
-from .vessels import CyberShip2, SupplyVessel
 from .waves import Waves
 
 __all__ = ["VESSELS", "REFERENCES", "DISTURBANCES", "ACTUATORS", "LINKS", "THRUSTERS"]

@@ -13,8 +13,8 @@ import numpy as np
 
 from ..core.component import Actuator
 from ..core.jit import kernel
+from ..core.kernels import no_state
 from ..core.params import Params, param
-from .disturbance import no_state
 
 __all__ = ["ActuatorParams", "Saturation", "saturate"]
 

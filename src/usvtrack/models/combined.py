@@ -20,18 +20,13 @@ outside the package) and imported from there, as :mod:`usvtrack.sim.compose` doe
 
 from __future__ import annotations
 
-import hashlib
-import importlib.util
-import inspect
 import re
-import sys
 from dataclasses import dataclass, field
-from pathlib import Path
 from types import ModuleType
 from typing import Any, ClassVar
 
 from ..core.component import Disturbance, Registry
-from ..core.jit import CACHE_DIR, PACKAGE_ROOT, source_hash, write_once
+from ..core.jit import generated_module
 from ..core.params import ConfigError, Params
 from .current import Current
 
@@ -381,36 +376,8 @@ def _source(parts) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _external_sources(parts) -> list[bytes]:
-    """Source text of the parts' kernel modules that live outside the package."""
-    modules = sorted({c.kernels[r].py_func.__module__ for c in parts for r in _ROLES})
-    texts = []
-    for module in modules:
-        path = inspect.getsourcefile(sys.modules[module])
-        if path and not Path(path).resolve().is_relative_to(PACKAGE_ROOT):
-            texts.append(Path(path).read_bytes())
-    return texts
-
-
-def _key(text: str, parts) -> str:
-    h = hashlib.sha256(source_hash().encode())
-    h.update(text.encode())
-    for src in _external_sources(parts):
-        h.update(src)
-    return h.hexdigest()[:20]
-
-
 def _module(parts) -> ModuleType:
-    """The combination's kernel module, written once into the cache and imported by name."""
-    text = _source(parts)
-    key = _key(text, parts)
-    name = f"usvtrack_disturbance_{key}"
-    mod = sys.modules.get(name)
-    if mod is None:
-        path = CACHE_DIR / "disturbances" / f"combined_{key}.py"
-        write_once(path, text)
-        spec = importlib.util.spec_from_file_location(name, path)
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-    return mod
+    """The combination's kernel module, written once into the cache and imported by name
+    (:func:`usvtrack.core.jit.generated_module`)."""
+    return generated_module("disturbances", "combined", _source(parts),
+                            (c.kernels[r].py_func.__module__ for c in parts for r in _ROLES))

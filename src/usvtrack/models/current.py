@@ -17,8 +17,8 @@ import numpy as np
 from ..core import vmath
 from ..core.component import Disturbance
 from ..core.jit import kernel
+from ..core.kernels import keep_state, no_state
 from ..core.params import Params, param
-from .disturbance import keep_state, no_state
 
 __all__ = ["CurrentParams", "Current"]
 

@@ -12,6 +12,7 @@ import numpy as np
 from ..core import vmath
 from ..core.component import Disturbance
 from ..core.jit import kernel
+from ..core.kernels import keep_state, no_state
 from ..core.params import Params, param
 from ..core.trig import rotate
 
@@ -42,18 +43,6 @@ DisturbanceParams = SinusoidParams
 def _sinusoid_cs(c, s, p):
     """(73) from ``c = cos ω t``, ``s = sin ω t``."""
     return p[K_D] * s, p[K_D] * c, p[K_D] * s
-
-
-@kernel
-def no_state(p):
-    """The empty state of a component without memory."""
-    return ()
-
-
-@kernel
-def keep_state(t, Ts, state, p):
-    """The per-sample update of a component without memory."""
-    return state
 
 
 @kernel

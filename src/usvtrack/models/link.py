@@ -20,8 +20,8 @@ import numpy as np
 
 from ..core.component import Link
 from ..core.jit import kernel
+from ..core.kernels import no_state
 from ..core.params import Params, param
-from .disturbance import no_state
 from .gauss_markov import uniform
 
 __all__ = ["IdealLink", "IdealLinkParams", "LossyLink", "LossyLinkParams", "MAX_DELAY"]

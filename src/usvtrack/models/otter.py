@@ -55,7 +55,7 @@ moves the hull mass to the total CG and then applies the CG→CO transform a sec
 νᵀD(ν)ν ≥ 0 for every ν, and C(ν) is skew-symmetric, so with τ = 0 the kinetic energy never
 increases.
 
-**C(ν)** is that of M (module :mod:`usvtrack.models.vessels`), which is exactly the surge, sway
+**C(ν)** is that of M (module :mod:`usvtrack.models.hulls`), which is exactly the surge, sway
 and yaw rows of the sources' C_RB + C_A (C_RB by the H-transform from the CG, C_A = m2c(M_A, ν))
 at w = p = q = 0; the Munk moment (X_u̇ − Y_v̇) u v is kept, as in both sources (its cancellation
 is commented out). A current enters through ν_r as in every model here; the sources' ν̇_c =
@@ -86,8 +86,8 @@ import numpy as np
 
 from ..core.jit import kernel
 from ..core.params import Params, param
-from .vessel import relative
-from .vessels import GeneralVessel, _check_M, _kinematics, coriolis, solve_M
+from .hulls import GeneralVessel, _check_M, hull_rates
+from .paper_vessel import relative
 
 __all__ = ["OtterParams", "Otter", "otter_rhs", "K_POS", "K_NEG", "L_PROP", "T_N", "N_MAX",
            "N_MIN", "TAU_U_MAX", "TAU_R_MAX", "N_STRIPS"]
@@ -205,11 +205,8 @@ def otter_rhs(c, s, nu, tau, current, p):
     c22, c23, c33 = _cross_flow(v, r, L, 0.5 * rho * draft * Cd)
     d22 = Y_v + c22  # Y_v = m22/T_sway (MSS otter.m) plus cross-flow
     d33 = N_r + N_rr * abs(r) + c33  # N_r (1 + 10|r|) r (MSS otter.m) plus cross-flow
-    cu, cv, cr = coriolis(m11, m22, m23, u, v, r)
-    ud, vd, rd = solve_M(m11, m22, m23, m33, tau[0] - cu - X_u * u,
-                         tau[1] - cv - d22 * v - c23 * r, tau[2] - cr - c23 * v - d33 * r)
-    xd, yd, psid = _kinematics(c, s, abs_u, abs_v, r)
-    return xd, yd, psid, ud + r * v_c, vd - r * u_c, rd
+    return hull_rates(c, s, nu, (u, v, u_c, v_c), (m11, m22, m23, m33), tau,
+                      ((X_u * u, 0.0), (d22 * v, c23 * r), (c23 * v, d33 * r)))
 
 
 class Otter(GeneralVessel):

@@ -41,9 +41,9 @@ import numpy as np
 from ..core import vmath
 from ..core.component import Thruster
 from ..core.jit import kernel
+from ..core.kernels import no_state
 from ..core.params import ConfigError, Params, param
 from .actuator import saturate
-from .disturbance import no_state
 
 __all__ = ["IdealThruster", "IdealThrusterParams", "ThrustLag", "ThrustLagParams",
            "OtterThrusters", "OtterThrusterParams", "CyberShip2Thrusters",

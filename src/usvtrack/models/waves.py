@@ -25,8 +25,8 @@ import numpy as np
 from ..core import vmath
 from ..core.component import Disturbance
 from ..core.jit import kernel
+from ..core.kernels import keep_state, no_state
 from ..core.params import ConfigError, Params, param
-from .disturbance import keep_state, no_state
 
 __all__ = ["WavesParams", "Waves", "jonswap"]
 

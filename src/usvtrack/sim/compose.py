@@ -4,32 +4,22 @@ Numba specialises and caches a function per source file, and a function handed i
 cannot be cached across processes (its type is the object's identity). So each combination of
 components gets its own copy of :mod:`usvtrack.sim.loop` — the same text, with the kernels of the
 chosen components imported between the ``<components>`` markers — written once into
-``<cache>/loops/loop_<key>.py`` and imported from there. ``key`` hashes the package's kernel
-sources, the bound kernels' names and the source files of any kernels from outside the package
-(a plug-in), so no stale copy is ever reused. The loop's equations stay written once.
+``<cache>/loops/loop_<key>.py`` and imported from there
+(:func:`usvtrack.core.jit.generated_module`, which :mod:`usvtrack.models.combined` uses for its
+combinations of disturbances too). ``key`` hashes the package's kernel sources, the bound
+kernels' names and the source files of any kernels from outside the package (a plug-in), so no
+stale copy is ever reused. The loop's equations stay written once.
 """
 
 from __future__ import annotations
 
-import hashlib
-import importlib.util
-import inspect
 import re
-import sys
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 from ..core.component import KINDS, SLOTS
-from ..core.jit import (
-    CACHE_DIR,
-    PACKAGE_ROOT,
-    describe,
-    jit_disabled,
-    python_module,
-    source_hash,
-    write_once,
-)
+from ..core.jit import describe, generated_module, jit_disabled, python_module
 from ..core.params import ConfigError
 
 __all__ = ["bindings", "loop_module", "ROLES"]
@@ -42,7 +32,6 @@ ROLES: dict[str, tuple[str, str]] = {
 _SLOTS = tuple(slot.attr for slot in SLOTS)
 _BLOCK = re.compile(r"# <components>\n.*?# </components>\n", re.S)
 _TEMPLATE = Path(__file__).with_name("loop.py")
-_loaded: dict[str, ModuleType] = {}
 #: the component classes whose contracts this process has checked
 _checked: set[type] = set()
 #: the loop of each combination of component classes seen by this process
@@ -56,25 +45,6 @@ def bindings(scenario: Any) -> tuple[tuple[str, str, str], ...]:
         fn = scenario.component(slot).kernels[role].py_func
         out.append((name, fn.__module__, fn.__qualname__))
     return tuple(out)
-
-
-def _external_sources(binds) -> list[bytes]:
-    """Source text of the bound kernels' modules that live outside the package."""
-    texts = []
-    for module in sorted({m for _, m, _ in binds}):
-        path = inspect.getsourcefile(sys.modules[module])
-        if path and not Path(path).resolve().is_relative_to(PACKAGE_ROOT):
-            texts.append(Path(path).read_bytes())
-    return texts
-
-
-def _key(binds) -> str:
-    h = hashlib.sha256(source_hash().encode())
-    for b in binds:
-        h.update(":".join(b).encode() + b"\0")
-    for text in _external_sources(binds):
-        h.update(text)
-    return h.hexdigest()[:20]
 
 
 def _source(binds) -> str:
@@ -122,15 +92,4 @@ def loop_module(scenario: Any) -> ModuleType:
 
 
 def _load(binds) -> ModuleType:
-    key = _key(binds)
-    mod = _loaded.get(key)
-    if mod is None:
-        path = CACHE_DIR / "loops" / f"loop_{key}.py"
-        write_once(path, _source(binds))
-        name = f"usvtrack_loop_{key}"
-        spec = importlib.util.spec_from_file_location(name, path)
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)
-        _loaded[key] = mod
-    return mod
+    return generated_module("loops", "loop", _source(binds), (m for _, m, _ in binds))

@@ -8,6 +8,16 @@ reference's state advance over ``[t_k, t_k + Ts]`` by one classical RK4 step wit
 held (zero-order hold) and the disturbance evaluated at the stage times. This is the one place
 where integration happens.
 
+The sample is written once, as three kernels every path calls in the same order on the same
+values: :func:`_control` (reference, errors, bound, the law), :func:`_act` (the verdicts, the
+actuator, quantizers, link, thrusters, the accounts) and :func:`_hold` (the disturbance's stages
+and the RK4 step). :func:`run_loop` runs them sample after sample (a single run, and each row of
+:func:`run_many`), :func:`run_block` for 16 vehicles at a time, :func:`env_advance` with a
+command from outside in the controller's place (:mod:`usvtrack.sim.machine`, the Gymnasium
+environments). The kernels take the components' parameters by slot, as a named structure
+(:data:`usvtrack.core.component.Parts`) inside a case's arguments
+(:class:`usvtrack.sim.simulate.Case`); each phase kernel takes the parameters it uses.
+
 The names between the ``<components>`` markers are the kernels the loop calls. This file binds
 the paper's; :mod:`usvtrack.sim.compose` writes a copy of it with the chosen components' kernels
 bound there instead, compiled and cached on disk per combination. A run that meets numerical
@@ -36,6 +46,7 @@ from usvtrack.core.jit import (
     store,
     unflatten,
 )
+from usvtrack.core.kernels import keep_state, no_state
 from usvtrack.core.status import (
     D_BOUND,
     D_COMMAND,
@@ -57,11 +68,11 @@ from usvtrack.core.status import (
 )
 from usvtrack.core.trig import rotate
 from usvtrack.models.actuator import saturation_step
-from usvtrack.models.disturbance import keep_state, no_state, sinusoid_stages
+from usvtrack.models.disturbance import sinusoid_stages
 from usvtrack.models.link import ideal_step
-from usvtrack.models.reference import position_error, target_init, target_output, target_rhs
+from usvtrack.models.paper_vessel import paper_rhs
+from usvtrack.models.target import position_error, target_init, target_output, target_rhs
 from usvtrack.models.thrusters import ideal_thruster_step
-from usvtrack.models.vessel import paper_rhs
 from usvtrack.sim.layout import (
     I_APPLIED_R,
     I_APPLIED_U,

@@ -74,7 +74,7 @@ class Result:
     message : str
         One-paragraph diagnosis (where and why a failed run stopped).
     summary : dict
-        Metrics over every control sample (see :func:`usvtrack.metrics.summarize`).
+        Metrics over every control sample (see :func:`usvtrack.sim.metrics.summarize`).
 
     Signals are read by name: ``result["R_e"]``, ``result["lambda1_hat"]`` (see :attr:`names`).
     """
@@ -188,8 +188,9 @@ def kernel_numbers(config: Any, info: np.ndarray | Sequence[float]) -> dict[str,
     ``rms_R_e_last_50s`` is the RMS of ``R_e`` over the samples of the last 50 s of the horizon
     (None if the run ended before that window began). Transmissions count the samples at which
     a quantizer's output differs from the previous sample's; the rates divide by the duration
-    actually simulated, ``samples · Ts``. ``effort_u/_r`` are ``∫ Q(τ)² dt`` of the commands
-    actually applied (held over each sample); ``saturated_s_u/_r`` the time the actuator
+    actually simulated, ``samples · Ts``. ``effort_u/_r`` are ``∫ X² dt`` and ``∫ N² dt`` of the
+    forces the thrusters applied (each held over its sample, after quantizers, link and
+    thrusters); ``saturated_s_u/_r`` the time the actuator
     limits were active. ``iae = Σ R_e(t_k) Ts`` and ``itae = Σ t_k R_e(t_k) Ts`` over the
     samples held (k < N); ``total_variation_u/_r = Σ |F(t_k) − F(t_(k−1))|`` of the applied
     forces; ``settling_time`` the time from which R_e stayed below the final bound b_inf to the

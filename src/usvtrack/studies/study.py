@@ -291,10 +291,6 @@ class Study:
         return [v for v in self.vary if v.is_grid]
 
     @property
-    def random_axes(self) -> list[Vary]:
-        return [v for v in self.vary if not v.is_grid]
-
-    @property
     def grid_shape(self) -> tuple[int, ...]:
         return tuple(len(v.grid()) for v in self.grid_axes)
 

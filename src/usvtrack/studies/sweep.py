@@ -254,7 +254,9 @@ def run_chunk(text: str, root: str, base: str, arrays: bool, indices: list[int],
 
 def run_cases(text: str, root: str, base: str, arrays: bool, indices: list[int],
               keep_dir: str | None = None) -> list[dict[str, Any]]:
-    """:func:`run_chunk`'s rows as dicts by column (values as stored)."""
+    """:func:`run_chunk`'s rows as dicts by column (values as stored): a chunk's rows as a
+    caller reads them, e.g. to compare the array path (``arrays=True``) with the case-by-case
+    path on the same cases (tests/test_arrays.py); the pool and Dask run :func:`run_chunk`."""
     return run_chunk(text, root, base, arrays, indices, keep_dir).dicts()
 
 

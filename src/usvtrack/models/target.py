@@ -17,6 +17,7 @@ import numpy as np
 from ..core import vmath
 from ..core.component import Reference
 from ..core.jit import kernel
+from ..core.kernels import wrap_angle
 from ..core.params import Params, param
 
 __all__ = ["TargetParams", "VirtualTarget", "target_rhs", "target_output", "target_state",
@@ -92,13 +93,6 @@ def target_state(t: np.ndarray | float, params: TargetParams) -> np.ndarray:
 
 
 @kernel
-def wrap_angle(a):
-    """Wrap an angle into (−π, π]."""
-    two_pi = 2.0 * math.pi
-    return a - two_pi * math.ceil((a - math.pi) / two_pi)
-
-
-@kernel
 def position_error(x, y, x_d, y_d):
     """(10): ``(x_e, y_e, R_e)``, the position error and the distance to the reference."""
     x_e = x_d - x
@@ -138,7 +132,10 @@ def los_errors(x_e, y_e, R_e, psi, u, v, psi_d, xd_dot, yd_dot, R_d):
 @kernel
 def tracking_errors(x, y, psi, u, v, x_d, y_d, psi_d, xd_dot, yd_dot, R_d):
     """Errors (10)–(11) and their rates (14), (42): :func:`position_error` then
-    :func:`los_errors`.
+    :func:`los_errors`, the way a law computes them from the state and the reference; the
+    loop calls the two parts (the position error at every sample, the rest in the laws that
+    need it), and this composition is what the tests check against closed forms and
+    numerical derivatives (tests/test_models.py).
 
     Returns ``(x_e, y_e, R_e, psi_r, psi_e, psi_r_dot, cos ψ_r, sin ψ_r, cos ψ_e, sin ψ_e)``.
     """

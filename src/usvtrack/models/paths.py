@@ -26,8 +26,8 @@ import numpy as np
 from ..core import vmath
 from ..core.component import Reference
 from ..core.jit import kernel
+from ..core.kernels import wrap_angle
 from ..core.params import ConfigError, Params, param
-from .reference import wrap_angle
 
 __all__ = ["LineParams", "Line", "CircleParams", "Circle", "SinusoidParams", "SinusoidPath",
            "LemniscateParams", "Lemniscate", "WaypointParams", "Waypoints", "CsvParams",

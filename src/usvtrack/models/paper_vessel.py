@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.component import Vessel
-from ..core.jit import kernel
+from ..core.jit import kernel, python_twin
 from ..core.params import Params, param
 
 __all__ = ["VesselParams", "PaperVessel", "rhs", "kinetic_energy", "damping_power"]
@@ -73,9 +73,9 @@ def paper_rhs(c, s, nu, tau, current, p):
     m22 = p[M22]
     m33 = p[M33]
     # (3): f_u = (d_u u + d_u2 |u| u + d_u3 |u|^2 u) / m11, likewise f_v, f_r (on ν_r)
-    fu = (p[DU] + p[DU2] * abs(ur) + p[DU3] * ur * ur) * ur / m11
-    fv = (p[DV] + p[DV2] * abs(vr) + p[DV3] * vr * vr) * vr / m22
-    fr = (p[DR] + p[DR2] * abs(r) + p[DR3] * r * r) * r / m33
+    fu = damping(p[DU], p[DU2], p[DU3], ur) * ur / m11
+    fv = damping(p[DV], p[DV2], p[DV3], vr) * vr / m22
+    fr = damping(p[DR], p[DR2], p[DR3], r) * r / m33
     x_dot = u * c - v * s  # (1)
     y_dot = u * s + v * c
     psi_dot = r
@@ -102,11 +102,8 @@ class PaperVessel(Vessel):
 
     @classmethod
     def damping_matrix(cls, params: VesselParams, nu) -> np.ndarray:
-        """D(ν) of (3), diagonal."""
-        p, (u, v, r) = params, nu
-        return np.diag([p.d_u + p.d_u2 * abs(u) + p.d_u3 * u * u,
-                        p.d_v + p.d_v2 * abs(v) + p.d_v3 * v * v,
-                        p.d_r + p.d_r2 * abs(r) + p.d_r3 * r * r])
+        """D(ν) of (3), diagonal (:func:`damping`, the kernel's own function)."""
+        return np.diag(_coefficients(params, *(float(x) for x in nu)))
 
 
 def rhs(t: float, state: np.ndarray, forces: np.ndarray, params: VesselParams) -> np.ndarray:
@@ -140,7 +137,20 @@ def damping_power(nu: np.ndarray, params: VesselParams) -> np.ndarray:
     """Power dissipated by damping, ``Σ (d + d2|·| + d3|·|²)·²`` ≥ 0 (closed form of −dE/dt)."""
     nu = np.asarray(nu, dtype=float)
     u, v, r = nu[..., 0], nu[..., 1], nu[..., 2]
-    p = params
-    return ((p.d_u + p.d_u2 * abs(u) + p.d_u3 * u * u) * u * u
-            + (p.d_v + p.d_v2 * abs(v) + p.d_v3 * v * v) * v * v
-            + (p.d_r + p.d_r2 * abs(r) + p.d_r3 * r * r) * r * r)
+    du, dv, dr = _coefficients(params, u, v, r)
+    return du * u * u + dv * v * v + dr * r * r
+
+
+@kernel
+def damping(d1, d2, d3, x):
+    """A diagonal entry of D(ν) in (3): ``d1 + d2 |x| + d3 x²`` (the paper's linear, quadratic
+    and cubic damping of one axis)."""
+    return d1 + d2 * abs(x) + d3 * x * x
+
+
+def _coefficients(p: VesselParams, u, v, r) -> tuple:
+    """The diagonal of D(ν) for ``u, v, r`` (numbers or arrays): :func:`damping` run as
+    Python, the equation the kernel compiles."""
+    d = python_twin(damping)
+    return (d(p.d_u, p.d_u2, p.d_u3, u), d(p.d_v, p.d_v2, p.d_v3, v),
+            d(p.d_r, p.d_r2, p.d_r3, r))

@@ -28,7 +28,7 @@ import numpy as np
 from ..core.component import Vessel
 from ..core.jit import kernel
 from ..core.params import ConfigError, Params, param
-from .vessel import (
+from .paper_vessel import (
     DR,
     DR2,
     DR3,
@@ -79,7 +79,7 @@ def _check_M(section: str, m22: float, m23: float, m33: float) -> None:
 
 @dataclass(frozen=True)
 class SupplyParams(VesselParams):
-    """The paper's Table 1 (:class:`~usvtrack.models.vessel.VesselParams`) plus the supply
+    """The paper's Table 1 (:class:`~usvtrack.models.paper_vessel.VesselParams`) plus the supply
     vessel's off-diagonal inertia and damping."""
 
     m23: float = param(-0.0744, doc="sway-yaw coupling inertia (m23^2 < m22 m33)")
@@ -95,6 +95,25 @@ M23, D23, D32 = 12, 13, 14
 
 
 @kernel
+def hull_rates(c, s, nu, rel, m, tau, d):
+    """The tail every general vessel's ``rhs`` shares: ``M ν̇_r = τ − C(ν_r)ν_r − D(ν_r)ν_r``
+    solved exactly (:func:`solve_M`), the kinematics (1) on the absolute ν, and ``ν̇ = ν̇_r +
+    (r v_c, −r u_c, 0)`` for a current constant in the earth frame. ``nu`` the absolute
+    ``(u, v, r)``, ``rel = (u_r, v_r, u_c, v_c)`` (:func:`relative`), ``m = (m11, m22, m23,
+    m33)``, ``d`` the damping forces per axis as two terms ``((a_u, b_u), (a_v, b_v), (a_r,
+    b_r))``, subtracted one after the other (their rounding is each model's own)."""
+    abs_u, abs_v, r = nu
+    u, v, u_c, v_c = rel
+    m11, m22, m23, m33 = m
+    (a0, b0), (a1, b1), (a2, b2) = d
+    cu, cv, cr = coriolis(m11, m22, m23, u, v, r)
+    ud, vd, rd = solve_M(m11, m22, m23, m33, tau[0] - cu - a0 - b0, tau[1] - cv - a1 - b1,
+                         tau[2] - cr - a2 - b2)
+    xd, yd, psid = _kinematics(c, s, abs_u, abs_v, r)
+    return xd, yd, psid, ud + r * v_c, vd - r * u_c, rd
+
+
+@kernel
 def supply_rhs(c, s, nu, tau, current, p):
     """(1) and ``M ν̇_r = τ − C(ν_r)ν_r − D(ν_r)ν_r`` of the supply vessel (Fossen 2011,
     §10.3: an irrotational current enters through the relative velocity); returns the 6
@@ -105,11 +124,8 @@ def supply_rhs(c, s, nu, tau, current, p):
     du = (p[DU] + p[DU2] * abs(u) + p[DU3] * u * u) * u
     dv = (p[DV] + p[DV2] * abs(v) + p[DV3] * v * v) * v + p[D23] * r
     dr = p[D32] * v + (p[DR] + p[DR2] * abs(r) + p[DR3] * r * r) * r
-    cu, cv, cr = coriolis(m11, m22, m23, u, v, r)
-    ud, vd, rd = solve_M(m11, m22, m23, m33, tau[0] - cu - du, tau[1] - cv - dv,
-                         tau[2] - cr - dr)
-    xd, yd, psid = _kinematics(c, s, abs_u, abs_v, r)
-    return xd, yd, psid, ud + r * v_c, vd - r * u_c, rd
+    return hull_rates(c, s, nu, (u, v, u_c, v_c), (m11, m22, m23, m33), tau,
+                      ((du, 0.0), (dv, 0.0), (dr, 0.0)))
 
 
 class GeneralVessel(Vessel):
@@ -185,11 +201,8 @@ def cybership2_rhs(c, s, nu, tau, current, p):
     d23 = p[10] + p[11] * av + p[12] * ar
     d32 = p[13] + p[14] * av + p[15] * ar
     d33 = p[16] + p[17] * av + p[18] * ar
-    cu, cv, cr = coriolis(m11, m22, m23, u, v, r)
-    ud, vd, rd = solve_M(m11, m22, m23, m33, tau[0] - cu - d11 * u,
-                         tau[1] - cv - d22 * v - d23 * r, tau[2] - cr - d32 * v - d33 * r)
-    xd, yd, psid = _kinematics(c, s, abs_u, abs_v, r)
-    return xd, yd, psid, ud + r * v_c, vd - r * u_c, rd
+    return hull_rates(c, s, nu, (u, v, u_c, v_c), (m11, m22, m23, m33), tau,
+                      ((d11 * u, 0.0), (d22 * v, d23 * r), (d32 * v, d33 * r)))
 
 
 class CyberShip2(GeneralVessel):

@@ -1,0 +1,32 @@
+"""Small kernels that components of every kind use: an angle wrapped into (−π, π], and the
+``init`` and per-sample ``update`` of a component without memory.
+
+Exported by the package (``from usvtrack import wrap_angle, no_state, keep_state``) for plug-ins.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .jit import kernel
+
+__all__ = ["wrap_angle", "no_state", "keep_state"]
+
+
+@kernel
+def wrap_angle(a):
+    """Wrap an angle into (−π, π]."""
+    two_pi = 2.0 * math.pi
+    return a - two_pi * math.ceil((a - math.pi) / two_pi)
+
+
+@kernel
+def no_state(p):
+    """The empty state of a component without memory (its ``init``)."""
+    return ()
+
+
+@kernel
+def keep_state(t, Ts, state, p):
+    """The per-sample update of a component without memory."""
+    return state
