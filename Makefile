@@ -28,6 +28,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench.py --baseline benchmarks/baseline.json
 	$(PY) benchmarks/vector_math.py
+	$(PY) benchmarks/compile.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache build src/*.egg-info

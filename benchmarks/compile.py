@@ -38,7 +38,8 @@ t = time.perf_counter(); usvtrack.simulate(s); print(time.perf_counter() - t)
 def first_run(cache: Path, *args: str, path: Path | None = None) -> float:
     env = {**os.environ, "USVTRACK_CACHE_DIR": str(cache)}
     if path is not None:
-        env["PYTHONPATH"] = str(path)
+        env["PYTHONPATH"] = os.pathsep.join(x for x in (str(path), os.environ.get("PYTHONPATH"))
+                                            if x)
     out = subprocess.run([sys.executable, "-c", RUN, *args], capture_output=True, text=True,
                          env=env, check=True)
     return float(out.stdout.strip().splitlines()[-1])
