@@ -195,15 +195,26 @@ def inlined(d):
         return d
     twin = _TWINS.get(id(d))
     if twin is None:
-        f = d.py_func
-        glob: dict = dict(f.__globals__)
-        cells = tuple(types_.CellType(_twin_of(c.cell_contents)) for c in f.__closure__ or ())
-        g = types_.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, cells or None)
-        g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
+        g, fill = _rebound(d.py_func, _twin_of)
         twin = _TWINS[id(d)] = njit(error_model="numpy", inline="always")(g)
-        for name, v in f.__globals__.items():
-            glob[name] = _twin_of(v)
+        fill()
     return twin
+
+
+def _rebound(f, swap):
+    """A copy of the Python function ``f`` (its code object, name and doc) whose closure cells
+    hold ``swap(value)``, and ``fill()``, which sets its globals to ``swap(value)`` of ``f``'s;
+    called once the copy is registered, so that kernels calling each other find it."""
+    glob: dict = dict(f.__globals__)
+    cells = tuple(types_.CellType(swap(c.cell_contents)) for c in f.__closure__ or ())
+    g = types_.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, cells or None)
+    g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
+
+    def fill() -> None:
+        for name, v in f.__globals__.items():
+            glob[name] = swap(v)
+
+    return g, fill
 
 
 def _twin_of(v):
@@ -296,16 +307,10 @@ def python_twin(d):
         return d
     twin = _PY_TWINS.get(id(d))
     if twin is None:
-        f = d.py_func
-        glob: dict = dict(f.__globals__)
-        cells = tuple(types_.CellType(python_of(c.cell_contents)) for c in f.__closure__ or ())
-        twin = types_.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, cells or None)
-        twin.__qualname__, twin.__module__, twin.__doc__ = (f.__qualname__, f.__module__,
-                                                            f.__doc__)
+        twin, fill = _rebound(d.py_func, python_of)
         twin.__wrapped__ = d
         _PY_TWINS[id(d)] = twin  # before the globals: kernels that call each other
-        for name, v in f.__globals__.items():
-            glob[name] = python_of(v)
+        fill()
     return twin
 
 
