@@ -122,7 +122,10 @@ class Component:
 
     @classmethod
     def kernel_params(cls, params: Params, scenario: Any) -> tuple:
-        """The parameters as the kernels take them (default: ``params.kernel_params()``)."""
+        """The parameters as the kernels take them: the one hook every caller uses (the loop,
+        the contract check, :meth:`Vessel.rhs`, the interop). Default: the numbers of
+        ``params.to_array()`` as a tuple (``params.kernel_params()``, computed once); override
+        it for more (arrays, values derived with the scenario's ``Ts``)."""
         return params.kernel_params()
 
     @classmethod

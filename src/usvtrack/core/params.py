@@ -214,7 +214,9 @@ class Params:
         return obj
 
     def kernel_params(self) -> tuple[float, ...]:
-        """The parameters in the layout of the compiled kernels, as a tuple of floats.
+        """The numbers of :meth:`to_array`, as a tuple of floats: the default of a component's
+        one hook, :meth:`usvtrack.core.component.Component.kernel_params` (override that, not
+        this, for a layout of one's own).
 
         Kernels take tuples rather than arrays: a tuple is a plain value to the compiler, so
         passing it to a per-sample function costs no reference counting. Computed once per

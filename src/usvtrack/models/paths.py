@@ -440,10 +440,6 @@ class WaypointParams(Params):
         """The pieces (:func:`waypoint_pieces`), row after row."""
         return self._pieces.ravel().copy()
 
-    def kernel_params(self) -> tuple:
-        """``(n, pieces)``: the number of pieces and :meth:`to_array`."""
-        return len(self._pieces), self.to_array()
-
     @property
     def duration(self) -> float:
         """When the last point is reached (path length / U) [s]."""
@@ -509,8 +505,9 @@ class Waypoints(Reference):
 
     @classmethod
     def kernel_params(cls, params: WaypointParams, scenario=None) -> tuple:
-        """``(n, pieces)``, precomputed from the points (see :func:`waypoint_pieces`)."""
-        return params.kernel_params()
+        """``(n, pieces)``: the number of pieces, precomputed from the points (see
+        :func:`waypoint_pieces`), and the pieces row after row (:meth:`WaypointParams.to_array`)."""
+        return len(params._pieces), params.to_array()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -642,10 +639,6 @@ class CsvParams(Params):
         ``(a, b, c, d)`` of x, y and ψ (zeros without a psi column)."""
         return self._array.copy()
 
-    def kernel_params(self) -> tuple:
-        """``(n, has_psi, array)`` (see :meth:`to_array`)."""
-        return self._n, int(self._has_psi), self.to_array()
-
 
 @kernel
 def cubic(g, base, tau):
@@ -717,7 +710,7 @@ class CsvTrajectory(Reference):
     @classmethod
     def kernel_params(cls, params: CsvParams, scenario=None) -> tuple:
         """``(n, has_psi, array)`` with the spline coefficients (see :meth:`CsvParams.to_array`)."""
-        return params.kernel_params()
+        return params._n, int(params._has_psi), params.to_array()
 
     @classmethod
     def example(cls) -> CsvParams:

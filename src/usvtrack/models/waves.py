@@ -72,10 +72,6 @@ class WavesParams(Params):
     def to_array(self) -> np.ndarray:
         return np.concatenate([[self.K_u, self.K_v, self.K_r], self.components().ravel()])
 
-    def kernel_params(self) -> tuple:
-        """``(n, array)``: the array's length varies with n, the compiled signature does not."""
-        return (self.n, self.to_array())
-
 
 @kernel
 def _forces(t, p):
@@ -105,4 +101,5 @@ class Waves(Disturbance):
 
     @classmethod
     def kernel_params(cls, params: WavesParams, scenario) -> tuple:
-        return params.kernel_params()
+        """``(n, array)``: the array's length varies with n, the compiled signature does not."""
+        return (params.n, params.to_array())
