@@ -37,6 +37,7 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from . import PACKAGE_ROOT
 from .params import ConfigError, Params
 
 __all__ = ["Component", "Vessel", "Reference", "Disturbance", "Actuator", "Quantizer", "Link",
@@ -44,9 +45,6 @@ __all__ = ["Component", "Vessel", "Reference", "Disturbance", "Actuator", "Quant
            "ContractError", "set_example_scenario", "Slot", "SLOTS", "Parts", "REGISTRIES"]
 
 ENTRY_POINT_GROUP = "usvtrack.components"
-#: the ``usvtrack`` package directory (as :data:`usvtrack.core.jit.PACKAGE_ROOT`; this module
-#: does not import the compiler: processes that only read records and draw import it too)
-PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 
 
 def _jit():
@@ -497,8 +495,7 @@ class Controller(Component):
         eta_nu = tuple(float(v) for v in (i.x, i.y, i.psi, i.u, i.v, i.r))
         ref_comp = scenario.component("reference")
         pr = ref_comp.kernel_params(scenario.reference, scenario)
-        twin = _jit().python_twin
-        ref = tuple(twin(ref_comp.kernels["output"])(0.0, twin(ref_comp.kernels["init"])(pr), pr))
+        ref = tuple(ref_comp._run("output", 0.0, ref_comp._run("init", pr), pr))
         x_e, y_e = ref[0] - eta_nu[0], ref[1] - eta_nu[1]
         b0 = float(scenario.performance.b0)
         track = (x_e, y_e, math.hypot(x_e, y_e), b0, 0.0)

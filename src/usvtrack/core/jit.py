@@ -38,13 +38,12 @@ from numba import njit, types
 from numba.core import event
 from numba.extending import overload
 
+from . import PACKAGE_ROOT
+
 __all__ = ["kernel", "inlined", "python_twin", "python_of", "python_version", "jit_disabled",
            "NO_JIT_ENV", "describe", "python_module", "quiet", "cache_dir", "source_hash",
            "all_finite", "store", "current_of", "unflatten", "load", "save", "n_numbers",
            "write_once", "generated_module", "PACKAGE_ROOT"]
-
-#: the ``usvtrack`` package directory
-PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 
 
 def kernel_sources() -> list[Path]:

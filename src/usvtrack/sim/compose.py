@@ -18,7 +18,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from ..core.component import KINDS, SLOTS
+from ..core.component import SLOTS
 from ..core.jit import describe, generated_module, jit_disabled, python_module
 from ..core.params import ConfigError
 
@@ -27,8 +27,7 @@ __all__ = ["bindings", "loop_module", "ROLES"]
 #: loop name -> (scenario slot, kernel role): ``<slot>_<role>`` for every slot of
 #: :data:`usvtrack.core.component.SLOTS` and every role of its kind
 ROLES: dict[str, tuple[str, str]] = {
-    f"{slot.attr}_{role}": (slot.attr, role)
-    for slot in SLOTS for role in next(k for k in KINDS if k.kind == slot.kind).roles}
+    f"{slot.attr}_{role}": (slot.attr, role) for slot in SLOTS for role in slot.registry.base.roles}
 _SLOTS = tuple(slot.attr for slot in SLOTS)
 _BLOCK = re.compile(r"# <components>\n.*?# </components>\n", re.S)
 _TEMPLATE = Path(__file__).with_name("loop.py")
@@ -63,15 +62,14 @@ def check_components(scenario: Any) -> None:
     (:meth:`usvtrack.core.component.Component.check_contract`, on the scenario's own
     parameters): a component that breaks its declarations is refused, by name, before
     anything is compiled or run. Raises ConfigError at the slot's selecting key."""
-    for slot in _SLOTS:
-        comp = scenario.component(slot)
+    for slot in SLOTS:
+        comp = scenario.component(slot.attr)
         if comp in _checked:
             continue
         try:
-            comp.check_contract(getattr(scenario, slot), scenario)
+            comp.check_contract(getattr(scenario, slot.attr), scenario)
         except TypeError as exc:
-            table = slot.replace("_", ".") if slot.startswith("quantizer") else slot
-            raise ConfigError(f"{table}", scenario.component_name(slot),
+            raise ConfigError(slot.table, scenario.component_name(slot.attr),
                               f"breaks its contract: {exc}") from None
         _checked.add(comp)
 
