@@ -295,6 +295,10 @@ def test_a_study_varies_the_sensor_and_the_estimator_like_any_component(tmp_path
         assert (s.component_name("sensor"), s.component_name("estimator")) == (
             ("ideal", "none"), ("gnss", "none"), ("gnss", "kalman"))[k]
         assert r.summary["final_R_e"] == df["final_R_e"][k]
+        # the store keeps what the law saw (0 behind the ideal sensor)
+        for m in ("rms_seen_position_error", "rms_seen_heading_error"):
+            assert r.summary[m] == df[m][k], m
+        assert (df["rms_seen_position_error"][k] > 0) == (k > 0)
 
 
 def test_the_monte_carlo_refuses_an_estimator_without_a_sensor_in_one_line(tmp_path):

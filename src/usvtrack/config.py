@@ -188,7 +188,7 @@ class Scenario:
 
     def component_name(self, attr: str) -> str | list[str]:
         """The name that selects the component of slot ``attr`` in TOML (the list of the parts'
-        names for a combination of disturbances)."""
+        names for a combination)."""
         memo = self.__dict__.setdefault("_component_names", {})  # frozen: looked up once each
         if attr not in memo:
             comp = self.component(attr)
@@ -396,14 +396,10 @@ def _legacy_tables(data: dict[str, Any]) -> dict[str, Any]:
     return data
 
 
-#: slots that take a list of components, combined (models/combined.py)
-_COMBINABLE = ("disturbance",)
-
-
 def _component_params(slot: Slot, table: dict[str, Any]) -> Params:
     table = dict(table)
     name = table.pop(slot.registry.key, slot.default)
-    if isinstance(name, list) and slot.attr in _COMBINABLE:
+    if isinstance(name, list) and slot.combinable:
         return params_from_table(slot.registry, name, table, slot.table)
     comp = slot.registry.get(name, f"{slot.table}.{slot.registry.key}")
     return comp.params_class.from_dict(table, slot.table)
@@ -411,7 +407,7 @@ def _component_params(slot: Slot, table: dict[str, Any]) -> Params:
 
 def _selected(slot: Slot, name: Any, path: str) -> type[Component]:
     """The component a name (or, in a combinable slot, a list of names) selects."""
-    if isinstance(name, (list, tuple)) and slot.attr in _COMBINABLE:
+    if isinstance(name, (list, tuple)) and slot.combinable:
         return select(slot.registry, name, path)
     return slot.registry.get(name, path)
 

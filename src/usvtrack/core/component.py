@@ -728,6 +728,9 @@ class Slot(NamedTuple):
     #: selecting another component keeps the parameters the two share (gains, densities); not
     #: for vessels and references, whose same-named parameters mean other things
     keep_shared: bool = True
+    #: the slot takes a list of kinds too, combined (:mod:`usvtrack.models.combined`:
+    #: disturbances add, sensors chain)
+    combinable: bool = False
 
     @property
     def registry(self) -> Registry:
@@ -741,7 +744,8 @@ SLOTS: tuple[Slot, ...] = (
          "nominal inertia m11, m22, m33.", keep_shared=False),
     Slot("reference", "reference", "reference", "target", "What the vessel tracks.",
          keep_shared=False),
-    Slot("disturbance", "disturbance", "disturbance", "sinusoid", "Environmental forces."),
+    Slot("disturbance", "disturbance", "disturbance", "sinusoid", "Environmental forces.",
+         combinable=True),
     Slot("controller", "controller", "controller", "paper", "The tracking law."),
     Slot("quantizer_u", "quantizer", "quantizer.u", "hlq", "Quantizer of the surge force tau_u "
          "(HLQ (4)-(6); 'none' takes no other key)."),
@@ -753,7 +757,8 @@ SLOTS: tuple[Slot, ...] = (
     Slot("thruster", "thruster", "thruster", "ideal", "The thrusters: from what arrives to the "
          "applied forces (thrust dynamics, propellers)."),
     Slot("sensor", "sensor", "sensor", "ideal", "What the controller sees of the vessel's state "
-         "(noise, GNSS rate, latency, bias, dropouts); the metrics stay on the true state."),
+         "(noise, GNSS rate, latency, bias, dropouts); the metrics stay on the true state.",
+         combinable=True),
     Slot("estimator", "estimator", "estimator", "none", "What the law reads of the sensor's "
          "measurement: the measurement itself, or an observer's estimate (logged)."),
 )

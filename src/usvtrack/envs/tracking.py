@@ -11,7 +11,10 @@ commands would (``pp_violated``, ``infeasible`` with the forces at their limits,
 Action: ``(τ_u, τ_r)`` scaled to ``[−1, 1]`` by ``tau_u_max``, ``tau_r_max`` (choose powers of two
 and the scaling is exact). Observation (:data:`OBSERVATION_NAMES`): the position error in the
 body axes, ``R_e``, the line-of-sight heading error, ν, the reference's rates, the bound ``b1``
-and ``R_n``. Reward per step, with the weights of :class:`RewardWeights`:
+and ``R_n``, all of what the scenario's sensor (and estimator) show — the true state with the
+default ``ideal`` sensor, a noisy, late GNSS fix with ``[sensor] kind = "gnss"`` — as a law reads
+them. Reward per step (on the vessel's true ``R_n``: the bound is the real vessel's), with the
+weights of :class:`RewardWeights`:
 ``−w_error R_n² − w_effort (a_u² + a_r²) − w_transmissions (sent changes) + w_margin (1 − R_n)``,
 and ``−w_failure`` once when the episode terminates. ``terminated``: the bound crossed (when the
 scenario's controller slot would stop there — set ``stop_at_bound``) or the state diverged;
@@ -122,7 +125,7 @@ class TrackingEnv(gym.Env):
         """Start an episode (reproducible: the same seed gives the same initial state)."""
         super().reset(seed=seed)
         self.machine.reset(self._draw_initial())
-        obs, R_n = self._observe()
+        obs, _R_n = self._observe()
         return obs, self._info(Status.OK, 0, (0, 0))
 
     def step(self, action):
@@ -132,8 +135,9 @@ class TrackingEnv(gym.Env):
         a_u, a_r = (float(np.clip(x, -1.0, 1.0)) for x in np.asarray(action, dtype=float))
         held = self.machine.hold(a_u * self.limits[0], a_r * self.limits[1], self.frame_skip)
         status, trans = int(held.status), held.transmissions
-        obs, _R_n = self._observe()
-        obs, reward, terminated, finite = _outcome(obs, status, (a_u, a_r), trans, self.weights)
+        obs, R_n = self._observe()
+        obs, reward, terminated, finite = _outcome(obs, R_n, status, (a_u, a_r), trans,
+                                                   self.weights)
         truncated = not terminated and self._k >= self.N
         return obs, reward, terminated, bool(truncated), self._info(
             Status(status) if finite else Status.DIVERGED, self._k, trans)
@@ -153,10 +157,11 @@ class TrackingEnv(gym.Env):
         return (x, y, psi, rng.uniform(*d.u), rng.uniform(*d.v), rng.uniform(*d.r))
 
     def _observe(self) -> tuple[np.ndarray, float]:
+        """The observation (what the scenario's sensor and estimator show) and the true R_n."""
         case = self._args.case
-        obs = np.array(self._loop.env_observation(self._k * self.Ts, self._state[0],
-                                                  case.parts.reference, case.pf))
-        return obs, float(obs[-1])
+        obs, R_n = self._loop.env_observation(self._k * self.Ts, self._state,
+                                              case.parts.reference, case.pf)
+        return np.array(obs), float(R_n)
 
     def _info(self, status: Status, k: int, trans) -> dict[str, Any]:
         return {"t": k * self.Ts, "state": np.array(self._state[0]), "status": status.label,
@@ -181,14 +186,14 @@ class TrackingEnv(gym.Env):
         return self._k * self.Ts
 
 
-def _outcome(obs: np.ndarray, status: int, action, trans, w: RewardWeights):
-    """``(obs, reward, terminated, finite)`` of one step (the reward of the module docstring)."""
+def _outcome(obs: np.ndarray, R_n: float, status: int, action, trans, w: RewardWeights):
+    """``(obs, reward, terminated, finite)`` of one step (the reward of the module docstring,
+    on the true ``R_n``)."""
     terminated = status != Status.OK
-    finite = bool(np.all(np.isfinite(obs)))
+    finite = bool(np.all(np.isfinite(obs))) and math.isfinite(R_n)
     if not finite:
         obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
         terminated = True
-    R_n = float(obs[-1])
     R_n_r = min(R_n, 10.0) if math.isfinite(R_n) and finite else 10.0
     a_u, a_r = action
     reward = (-w.error * R_n_r * R_n_r - w.effort * (a_u * a_u + a_r * a_r)
@@ -225,12 +230,13 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         self._ks = np.zeros(self.num_envs, dtype=np.int64)
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._obs = np.zeros((self.num_envs, len(OBSERVATION_NAMES)))
+        self._R_n = np.zeros(self.num_envs)
 
     def _take(self, i: int) -> None:
         env = self.envs[i]
         self._states[i] = env._state
         self._ks[i] = env._k
-        self._obs[i] = env._observe()[0]
+        self._obs[i], self._R_n[i] = env._observe()
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         seeds = (seed if isinstance(seed, list) else
@@ -252,11 +258,11 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         trans = np.zeros((self.num_envs, 2), dtype=np.int64)
         A = e._args
         e._loop.env_advance_many(self._ks, e.frame_skip, self._states, taus, A.case, A.Ts, A.N,
-                                 A.k_win, self._obs, status, trans)
+                                 A.k_win, self._obs, self._R_n, status, trans)
         w = e.weights
-        finite = np.isfinite(self._obs).all(axis=1)
+        finite = np.isfinite(self._obs).all(axis=1) & np.isfinite(self._R_n)
         obs = np.nan_to_num(self._obs, nan=0.0, posinf=1e6, neginf=-1e6)
-        R_n = np.where(finite, np.minimum(np.nan_to_num(obs[:, -1], nan=10.0), 10.0), 10.0)
+        R_n = np.where(finite, np.minimum(np.nan_to_num(self._R_n, nan=10.0), 10.0), 10.0)
         term = (status != int(Status.OK)) | ~finite
         rew = (-w.error * R_n * R_n - w.effort * (a * a).sum(axis=1)
                - w.transmissions * trans.sum(axis=1) + w.margin * (1.0 - R_n)

@@ -814,46 +814,48 @@ def run_block(proto, P, Ts, N, k_win, info, last_sig, chat):
 # the same loop driven from outside, one call per agent step (usvtrack.envs)
 # ------------------------------------------------------------------------------------------------
 @kernel
-def env_init(eta_nu0, P):
-    """A world at t = 0 from ``eta_nu0``, the components' parameters ``P``
-    (:data:`usvtrack.core.component.Parts`), a controller outside the loop: ``(xs, ds, chain,
-    books)``, the integrated state, the disturbance's state, the states of actuator,
-    quantizers, link and thrusters (:func:`_act`'s ``chain``) and the running accounts
-    (:func:`_books`)."""
-    return (initial_state(eta_nu0, P.reference), disturbance_init(P.disturbance),
+def env_init(eta_nu0, case, Ts):
+    """A world at t = 0 from ``eta_nu0`` with a controller outside the loop: ``(xs, ds, chain,
+    books, ss, seen)``, the integrated state, the disturbance's state, the states of actuator,
+    quantizers, link and thrusters (:func:`_act`'s ``chain``), the running accounts
+    (:func:`_books`), the states of sensor and estimator and what they show at the current
+    sample (``seen = (eta_m, track_m)``: :func:`_seen`, taken once per sample as the loop
+    takes it)."""
+    P = case.parts
+    xs = initial_state(eta_nu0, P.reference)
+    ref, eta_nu, track = _measure(0.0, xs, P.reference, case.pf)
+    ss = (sensor_init(P.sensor), estimator_init(P.estimator))
+    eta_m, track_m, _sig, ss = _seen(0, Ts, eta_nu, ref, track, ss, (P.sensor, P.estimator))
+    return (xs, disturbance_init(P.disturbance),
             (actuator_init(P.actuator), quantizer_u_init(P.quantizer_u),
              quantizer_r_init(P.quantizer_r), link_init(P.link), thruster_init(P.thruster)),
-            _books())
+            _books(), ss, (eta_m, track_m))
 
 
 @kernel
-def env_observe(t, xs, pr, pf):
-    """At a sample: ``(ref, eta_nu, track, R_n, psi_e)`` — the reference output, the measured
-    state, (10) and (15), the normalised error (16) and the line-of-sight heading error."""
-    ref, eta_nu, track = _measure(t, xs, pr, pf)
-    psi_los = vmath.atan2(track[1], track[0])
-    psi_e = psi_los - xs[2]
+def env_observation(t, state, pr, pf):
+    """The environment's observation at a sample (``usvtrack.envs.OBSERVATION_NAMES``), from
+    what the sensor (and estimator) show, as a law would read it: the position error in the
+    body axes, R_e, the line-of-sight heading error, ν, the reference's rates, b1 and R_n;
+    and the true R_n (16) of the vessel, which the reward and the verdicts judge."""
+    eta_m, track_m = state[5]
+    ref, _eta_nu, track = _measure(t, state[0], pr, pf)
+    psi_los = vmath.atan2(track_m[1], track_m[0])
+    psi_e = psi_los - eta_m[2]
     psi_e = psi_e - 2.0 * math.pi * math.floor((psi_e + math.pi) / (2.0 * math.pi))
-    return ref, eta_nu, track, track[2] / track[3], psi_e
+    c, s = vmath.cos(eta_m[2]), vmath.sin(eta_m[2])
+    return ((c * track_m[0] + s * track_m[1], -s * track_m[0] + c * track_m[1], track_m[2],
+             psi_e, eta_m[3], eta_m[4], eta_m[5], ref[3], ref[4], ref[5], track_m[3],
+             track_m[2] / track_m[3]), track[2] / track[3])
 
 
 @kernel
-def env_observation(t, xs, pr, pf):
-    """The environment's observation at a sample (``usvtrack.envs.OBSERVATION_NAMES``): the
-    position error in the body axes, R_e, the line-of-sight heading error, ν, the reference's
-    rates, b1 and R_n."""
-    ref, eta_nu, track, R_n, psi_e = env_observe(t, xs, pr, pf)
-    c, s = vmath.cos(eta_nu[2]), vmath.sin(eta_nu[2])
-    return (c * track[0] + s * track[1], -s * track[0] + c * track[1], track[2], psi_e,
-            eta_nu[3], eta_nu[4], eta_nu[5], ref[3], ref[4], ref[5], track[3], R_n)
-
-
-@kernel
-def env_advance_many(ks, n, states, taus, case, Ts, N, k_win, obs, status, trans):
+def env_advance_many(ks, n, states, taus, case, Ts, N, k_win, obs, R_n, status, trans):
     """:func:`env_advance` for many copies of one world in one call, the agents' commands in
     the controller's place: copy ``i`` holds ``taus[i]`` over its next ``n`` samples;
-    ``states`` (a typed list) and ``ks`` are updated in place; ``obs[i]``, ``status[i]``,
-    ``trans[i]`` receive its observation, status and transmissions."""
+    ``states`` (a typed list) and ``ks`` are updated in place; ``obs[i]``, ``R_n[i]``,
+    ``status[i]``, ``trans[i]`` receive its observation, its true R_n, status and
+    transmissions."""
     for i in range(len(states)):
         k, st, s, _d, tr, _e, _sat = env_advance(
             ks[i], n, states[i], (OK, D_NONE, taus[i, 0], taus[i, 1], ()), case, Ts, N, k_win)
@@ -862,7 +864,7 @@ def env_advance_many(ks, n, states, taus, case, Ts, N, k_win, obs, status, trans
         status[i] = s
         trans[i, 0] = tr[0]
         trans[i, 1] = tr[1]
-        o = env_observation(k * Ts, st[0], case.parts.reference, case.pf)
+        o, R_n[i] = env_observation(k * Ts, st, case.parts.reference, case.pf)
         for j in range(len(o)):
             obs[i, j] = o[j]
 
@@ -874,9 +876,11 @@ def env_advance(k, n, state, command, case, Ts, N, k_win):
     ``k … k+n−1`` (or to the horizon ``N``). Each sample is :func:`run_loop`'s: :func:`_act`
     with the command in the controller's place, then :func:`_hold`, with the same verdicts;
     the state reached is judged too (:func:`_verdict`: the bound reached there ends the run
-    there). Returns ``(k, state, status, detail, transmissions, effort, saturated)`` at the
-    sample reached, the last three counted over this call."""
-    xs, ds, chain, books = state
+    there). The sensor and estimator take every sample as in the loop (what they show at the
+    sample reached is the next observation). Returns ``(k, state, status, detail,
+    transmissions, effort, saturated)`` at the sample reached, the last three counted over
+    this call."""
+    xs, ds, chain, books, ss, seen = state
     P = case.parts
     cp = _chain_params(P)
     st0, det0, tau_u, tau_r, cs_next = command
@@ -888,7 +892,7 @@ def env_advance(k, n, state, command, case, Ts, N, k_win):
     while k < end:
         t = k * Ts
         ref, eta_nu, track = _measure(t, xs, P.reference, case.pf)
-        ctl = (ref, eta_nu, track, st0, det0, tau_u, tau_r, (), cs_next, eta_nu, (), ())
+        ctl = (ref, eta_nu, track, st0, det0, tau_u, tau_r, (), cs_next, seen[0], (), ())
         st, det, tau, _Q, _l, _t, chain, books, _done = _act(
             k, Ts, N, k_win, sat_need, ctl, chain, books, cp, case.pf, case.bound,
             case.stop_at_bound)
@@ -898,6 +902,9 @@ def env_advance(k, n, state, command, case, Ts, N, k_win):
         _w, xs, ds, det = _hold(t, Ts, xs, ds, tau, cs_next, P.vessel, P.reference,
                                 P.disturbance, case.bound)
         k += 1
+        ref, eta_nu, track = _measure(k * Ts, xs, P.reference, case.pf)
+        eta_m, track_m, _sig, ss = _seen(k, Ts, eta_nu, ref, track, ss, (P.sensor, P.estimator))
+        seen = (eta_m, track_m)
         if det != D_NONE:
             status, detail = DIVERGED, det
             break
@@ -906,7 +913,7 @@ def env_advance(k, n, state, command, case, Ts, N, k_win):
         status, detail = _verdict(track, OK, D_NONE, eta_nu, ref, books[0][1], books[1][6],
                                   sat_need, case.stop_at_bound)
     sent, scores = books[1], books[2]
-    return (k, (xs, ds, chain, books), status, detail,
+    return (k, (xs, ds, chain, books, ss, seen), status, detail,
             (sent[0] - sent0[0], sent[1] - sent0[1]),
             (scores[5] - scores0[5], scores[6] - scores0[6]),
             (sent[4] - sent0[4], sent[5] - sent0[5]))

@@ -77,7 +77,7 @@ class LoopMachine:
         """Start at t = 0 from ``eta_nu0`` (default: the scenario's initial state)."""
         case = self.args.case
         eta_nu0 = case.eta_nu0 if eta_nu0 is None else tuple(float(v) for v in eta_nu0)
-        self.state = self.loop.env_init(eta_nu0, case.parts)
+        self.state = self.loop.env_init(eta_nu0, case, self.args.Ts)
         self.k = 0
 
     @property

@@ -173,12 +173,14 @@ class Result:
 
 #: the numbers of :func:`kernel_numbers` that a summary gives as None where they are NaN there
 OPTIONAL_NUMBERS = ("rms_R_e_last_50s", "final_R_e", "transmissions_per_s_u",
-                    "transmissions_per_s_r", "settling_time")
+                    "transmissions_per_s_r", "settling_time", "rms_seen_position_error",
+                    "rms_seen_heading_error")
 #: the names of the numbers of :func:`kernel_numbers`
 KERNEL_NUMBERS = ("t_end", "max_R_n", "effort_u", "effort_r", "iae", "itae", "total_variation_u",
                   "total_variation_r", "samples", "transmissions_u", "transmissions_r",
                   "rms_R_e_last_50s", "transmissions_per_s_u", "transmissions_per_s_r",
-                  "final_R_e", "saturated_s_u", "saturated_s_r", "settling_time")
+                  "final_R_e", "saturated_s_u", "saturated_s_r", "settling_time",
+                  "rms_seen_position_error", "rms_seen_heading_error")
 
 
 def kernel_numbers(config: Any, info: np.ndarray | Sequence[float]) -> dict[str, Any]:
@@ -196,7 +198,12 @@ def kernel_numbers(config: Any, info: np.ndarray | Sequence[float]) -> dict[str,
     limits were active. ``iae = Σ R_e(t_k) Ts`` and ``itae = Σ t_k R_e(t_k) Ts`` over the
     samples held (k < N); ``total_variation_u/_r = Σ |F(t_k) − F(t_(k−1))|`` of the applied
     forces; ``settling_time`` the time from which R_e stayed below the final bound b_inf to the
-    end (None for a run that ended early or was outside it at its last sample). Elementwise
+    end (None for a run that ended early or was outside it at its last sample);
+    ``rms_seen_position_error`` and ``rms_seen_heading_error`` what the law read against the
+    truth over the completed samples: the RMS distance from the position it read (the
+    sensor's measurement, or the estimator's estimate) to the true one, and the RMS error of
+    the heading it read (0 for the ideal sensor without an estimator; None for a run without a
+    completed sample). Elementwise
     IEEE arithmetic: a run's numbers do not depend on the runs beside it."""
     many = isinstance(info, np.ndarray) and info.ndim == 2
     x = _Columns(info) if many else _Numbers(np.asarray(info, dtype=np.float64).tolist())
@@ -218,6 +225,8 @@ def kernel_numbers(config: Any, info: np.ndarray | Sequence[float]) -> dict[str,
     last_out, t_end = x.at(I_LAST_OUT), x.at(I_T_END)
     col["settling_time"] = x.where((x.at(I_STATUS) == OK) & (last_out < t_end),  # R_e < b_inf
                                    x.where(last_out < 0.0, 0.0, last_out + Ts), math.nan)
+    col["rms_seen_position_error"] = x.sqrt(x.ratio(x.at(I_SEEN_POS), col["samples"]))
+    col["rms_seen_heading_error"] = x.sqrt(x.ratio(x.at(I_SEEN_PSI), col["samples"]))
     return {name: col[name] for name in KERNEL_NUMBERS}
 
 
@@ -306,19 +315,7 @@ def summary_from_kernel(config: Any, info: Sequence[float], last_sig: Sequence[f
     t_end, samples = numbers["t_end"], numbers["samples"]
     message = diagnose(status, detail, t_end, sig, config, samples, numbers["max_R_n"], info)
     return summarize(config, status=status, message=message, chatter=chatter, warnings=warnings,
-                     failure=_failure(status, detail, t_end, sig, config), **numbers,
-                     **seen_errors(info, samples))
-
-
-def seen_errors(info: Sequence[float], samples: int) -> dict[str, float | None]:
-    """What the law read against the truth, over the completed samples: the RMS distance from
-    the position it read (the sensor's measurement, or the estimator's estimate) to the true
-    one, and the RMS error of the heading it read (0 for the ideal sensor without an
-    estimator; None for a run without a completed sample)."""
-    if samples <= 0:
-        return {"rms_seen_position_error": None, "rms_seen_heading_error": None}
-    return {"rms_seen_position_error": math.sqrt(float(info[I_SEEN_POS]) / samples),
-            "rms_seen_heading_error": math.sqrt(float(info[I_SEEN_PSI]) / samples)}
+                     failure=_failure(status, detail, t_end, sig, config), **numbers)
 
 
 def _table(names: tuple[str, ...], data: np.ndarray):

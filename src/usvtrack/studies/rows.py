@@ -20,7 +20,7 @@ METRICS = ("status", "message", "t_end", "samples", "max_R_n", "rms_R_e_last_50s
            "transmissions_u", "transmissions_r", "transmissions_per_s_u",
            "transmissions_per_s_r", "effort_u", "effort_r", "saturated_s_u", "saturated_s_r",
            "iae", "itae", "total_variation_u", "total_variation_r", "settling_time",
-           "warnings", "failure")
+           "rms_seen_position_error", "rms_seen_heading_error", "warnings", "failure")
 #: the metrics that are numbers of :func:`usvtrack.sim.result.kernel_numbers`, in store order
 NUMBERS = METRICS[2:-2]
 if METRICS[:2] != ("status", "message") or METRICS[-2:] != ("warnings", "failure") \

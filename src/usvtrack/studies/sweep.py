@@ -76,12 +76,22 @@ class Store:
                 CREATE TABLE IF NOT EXISTS cases (
                 case_id TEXT PRIMARY KEY, idx INTEGER UNIQUE, seed TEXT, {cols}
                 {metrics}, wall_s REAL)""")
+            self._add_new_metrics()
             for k, v in (("digest", self.study.digest), ("study", self.study.text),
                          ("base", base_text(self.study)), ("version", __version__),
                          ("source_hash", source_hash()),
                          ("name", self.study.name), ("n_cases", str(self.study.n_cases)),
                          ("columns", json.dumps(list(self.columns)))):
                 self.db.execute("INSERT OR IGNORE INTO meta VALUES (?, ?)", (k, v))
+
+    def _add_new_metrics(self) -> None:
+        """Give a store written by an earlier version the metrics it lacks (NULL in its
+        rows), so that it resumes and reads as it did."""
+        have = {r[1] for r in self.db.execute("PRAGMA table_info(cases)")}
+        for m in METRICS:
+            if m not in have:
+                self.db.execute(f"ALTER TABLE cases ADD COLUMN {m} "
+                                f"{_SQL_TYPES.get(m, 'REAL')}")
 
     @contextlib.contextmanager
     def transaction(self):
