@@ -35,8 +35,8 @@ def test_batch_equals_single_runs_to_the_bit():
     cfgs = _cases()
     batch = usvtrack.simulate_batch(cfgs, workers=1)
     assert [s["scenario"] for s in batch] == [c.name for c in cfgs]
-    for cfg, s in zip(cfgs, batch, strict=True):
-        assert s == usvtrack.simulate(cfg).summary
+    for i, (cfg, s) in enumerate(zip(cfgs, batch, strict=True)):
+        assert s == {**usvtrack.simulate(cfg).summary, "case": i, "changed": s["changed"]}
     assert batch[-1]["status"] == "singular"
 
 
@@ -70,4 +70,24 @@ def test_summary_has_the_summary_json_keys():
     from usvtrack.sim.metrics import SUMMARY_KEYS
 
     s = usvtrack.simulate_batch(_cases(1), workers=1)[0]
-    assert tuple(s) == SUMMARY_KEYS
+    assert tuple(s) == SUMMARY_KEYS + ("case", "changed")
+
+
+def test_a_batch_summary_names_its_case_and_what_it_changed():
+    """Each summary carries its index and the fields (with values) where its case differs from
+    the first: read back from the scenarios, not from the batch."""
+    base = usvtrack.paper_scenario("I")
+    base = base.replace(simulation=base.simulation.replace(T=0.5))
+    cases = [base, base.set("initial.x", -4.0),
+             base.set_all([("initial.x", -3.0), ("disturbance.k_d", 0.03)]),
+             base.set("quantizer.u.kind", "none")]
+    got = usvtrack.simulate_batch(cases, workers=2, chunk_size=1)
+    assert [s["case"] for s in got] == [0, 1, 2, 3]
+    assert got[0]["changed"] == {}
+    assert got[1]["changed"] == {"initial.x": -4.0}
+    assert got[2]["changed"] == {"initial.x": -3.0, "disturbance.k_d": 0.03}
+    changed = got[3]["changed"]
+    assert changed["quantizer.u.kind"] == "none"
+    for path, value in changed.items():
+        if not path.endswith(".kind"):  # the HLQ's keys, gone with it
+            assert value is None and path.startswith("quantizer.u."), path

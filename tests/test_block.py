@@ -68,7 +68,8 @@ def test_block_summaries_are_the_single_runs():
     summaries = usvtrack.simulate_batch(cases, workers=1, chunk_size=20, vectorised=True)
     assert len({s["status"] for s in summaries}) >= 2
     for c, s in zip(cases, summaries, strict=True):
-        assert s == usvtrack.simulate(c).summary
+        assert {k: v for k, v in s.items() if k not in ("case", "changed")} == \
+            usvtrack.simulate(c).summary
 
 
 def test_block_does_not_depend_on_the_calls(monkeypatch):

@@ -40,7 +40,7 @@ CASES = _cases()
 
 
 def _summary(s: dict) -> dict:
-    return {k: v for k, v in s.items() if k != "wall_time"}
+    return {k: v for k, v in s.items() if k not in ("wall_time", "case", "changed")}
 
 
 @pytest.fixture(scope="module")

@@ -139,7 +139,7 @@ def test_the_noise_is_seeded_and_the_same_on_every_path():
     one = usvtrack.simulate(law).summary
     for vectorised in (False, True):
         (got,) = simulate_batch([law], workers=1, vectorised=vectorised)
-        assert {k: v for k, v in got.items() if k != "wall_time"} == {
+        assert {k: v for k, v in got.items() if k not in ("wall_time", "case", "changed")} == {
             k: v for k, v in one.items() if k != "wall_time"}, vectorised
 
 

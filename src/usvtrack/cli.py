@@ -440,8 +440,13 @@ def _dispatch(args: argparse.Namespace) -> int:
         nums = manoeuvre(args.model, args.kind, args.out, speed=args.speed, tau_r=args.tau_r,
                          angle_deg=args.angle, T=args.T, figures=not args.no_figures,
                          overwrite=args.overwrite)
+        units = nums.pop("units")
         for k, v in nums.items():
-            print(f"{k:<20} {v:.4g}" if isinstance(v, float) else f"{k:<20} {v}")
+            if v == "":
+                continue  # no note
+            value = f"{v:.4g}" if isinstance(v, float) else str(v)
+            print(f"{k:<20} {value}" + (f" {units[k]}" if k in units and v is not None
+                                        else ""))
         return 0
     if args.cmd == "animate":
         from .outputs.animate import animate, print_progress
@@ -471,6 +476,7 @@ def _run(args: argparse.Namespace, cfg) -> int:
         os.environ[NO_JIT_ENV] = "1"
     scenario = cfg.load_config(args.config)
     check_out(args.out, args.overwrite)  # before the run: a bad --out wastes no time
+    from .sim.metrics import rms_label, status_label
     from .sim.simulate import simulate
 
     result = simulate(scenario, log_every=args.log_every)
@@ -481,9 +487,9 @@ def _run(args: argparse.Namespace, cfg) -> int:
 
             save_figures(result, tmp)
     s = result.summary
-    print(f"{scenario.name}: {s['status']} — {s['message']}")
+    print(f"{scenario.name}: {status_label(s)} — {s['message']}")
     rms = s["rms_R_e_last_50s"]
-    print(f"max R_n = {s['max_R_n']:.4f}, RMS R_e (last 50 s) = "
+    print(f"max R_n = {s['max_R_n']:.4f}, RMS R_e ({rms_label(s)}) = "
           f"{'n/a' if rms is None else format(rms, '.4g')}, "
           f"transmissions u/r = {s['transmissions_u']}/{s['transmissions_r']}; "
           f"outputs in {args.out}")

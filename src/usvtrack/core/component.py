@@ -253,6 +253,35 @@ class Vessel(Component):
     state_names = ("x", "y", "psi", "u", "v", "r")
     #: the model's equations, named in diagnoses
     equation: ClassVar[str] = "the vessel model"
+    #: for a model in Fossen's non-dimensional "bis" system, its unit of length L [m] (then
+    #: times are in √(L/g), speeds in √(gL), forces in m g, moments in m g L, with m the
+    #: vessel's mass); None for a model in SI units
+    bis_length: ClassVar[float | None] = None
+
+    #: SI units of the quantities outputs label, and their bis counterparts
+    _SI_UNITS: ClassVar[dict[str, str]] = {"length": "m", "speed": "m/s", "time": "s",
+                                            "rate": "rad/s", "force": "N", "moment": "N m",
+                                            "angle": "deg"}
+    _BIS_UNITS: ClassVar[dict[str, str]] = {"length": "L", "speed": "√(gL)", "time": "√(L/g)",
+                                             "rate": "rad/√(L/g)", "force": "mg",
+                                             "moment": "mgL", "angle": "deg"}
+
+    @classmethod
+    def unit(cls, quantity: str) -> str:
+        """The unit of ``quantity`` (``length``, ``speed``, ``time``, ``rate``, ``force``,
+        ``moment``, ``angle``) in this model's system, for labels."""
+        return (cls._BIS_UNITS if cls.bis_length else cls._SI_UNITS)[quantity]
+
+    @classmethod
+    def units_note(cls) -> str:
+        """One sentence on the model's system of units (empty for SI)."""
+        if not cls.bis_length:
+            return ""
+        L = cls.bis_length
+        return (f"{cls.name} is a non-dimensional (bis) model: lengths in ship lengths L = "
+                f"{L:g} m, times in √(L/g) = {math.sqrt(L / 9.81):.4g} s, speeds in √(gL) = "
+                f"{math.sqrt(9.81 * L):.4g} m/s, forces in mg and moments in mgL (the paper "
+                "writes its lengths as metres)")
 
     @classmethod
     def mass_matrix(cls, params: Params) -> np.ndarray:

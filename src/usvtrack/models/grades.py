@@ -17,7 +17,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-__all__ = ["GRADES", "BIS_LENGTH", "BIS_VESSELS", "grade_settings", "kalman_settings"]
+from ..core.component import REGISTRIES
+
+__all__ = ["GRADES", "grade_settings", "kalman_settings"]
 
 #: the grades in physical units (m, s, rad)
 GRADES: dict[str, dict[str, float]] = {
@@ -28,10 +30,6 @@ GRADES: dict[str, dict[str, float]] = {
     "sbas": dict(rate=1.0, latency=0.2, sigma_pos=1.5, bias_pos=1.5, bias_T=900.0,
                  sigma_psi=0.017, bias_psi=0.01, sigma_u=0.05, sigma_v=0.05, sigma_r=0.01),
 }
-#: the length unit of the non-dimensional vessels [m]
-BIS_LENGTH = 76.2
-#: the vessel models in the bis system
-BIS_VESSELS = ("paper", "supply")
 _G = 9.81
 _LENGTH = ("sigma_pos", "bias_pos")
 _SPEED = ("sigma_u", "sigma_v")
@@ -41,8 +39,8 @@ _RATE = ("rate", "sigma_r")
 
 def grade_settings(grade: str, vessel: str, seed: int | None = None) -> list[tuple[str, Any]]:
     """The dotted-path settings of navigation grade ``grade`` for a scenario of vessel model
-    ``vessel`` (scaled to the bis units for :data:`BIS_VESSELS`); ``ideal`` is the ideal
-    sensor. ``seed``: the sensor's seed, if given."""
+    ``vessel`` (scaled to the bis units for a model that declares ``bis_length``); ``ideal``
+    is the ideal sensor. ``seed``: the sensor's seed, if given."""
     if grade == "ideal":
         return [("sensor.kind", "ideal")]
     out: list[tuple[str, Any]] = [("sensor.kind", "gnss")]
@@ -53,12 +51,13 @@ def grade_settings(grade: str, vessel: str, seed: int | None = None) -> list[tup
 def _scaled(grade: str, vessel: str) -> dict[str, float]:
     """Grade ``grade``'s numbers in the units of vessel model ``vessel``."""
     g = dict(GRADES[grade])
-    if vessel in BIS_VESSELS:
-        t = math.sqrt(BIS_LENGTH / _G)
+    L = REGISTRIES["vessel"].get(vessel, "vessel.model").bis_length
+    if L:
+        t = math.sqrt(L / _G)
         for k in _LENGTH:
-            g[k] /= BIS_LENGTH
+            g[k] /= L
         for k in _SPEED:
-            g[k] /= math.sqrt(_G * BIS_LENGTH)
+            g[k] /= math.sqrt(_G * L)
         for k in _TIME:
             g[k] /= t
         for k in _RATE:

@@ -146,6 +146,7 @@ class SupplyVessel(GeneralVessel):
     params_class = SupplyParams
     kernels = {"rhs": supply_rhs}
     equation = "M nu' + C(nu) nu + D(nu) nu = tau (Fossen 2011)"
+    bis_length = 76.2
 
     @classmethod
     def damping_matrix(cls, params: SupplyParams, nu) -> np.ndarray:

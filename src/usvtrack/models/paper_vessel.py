@@ -95,6 +95,8 @@ class PaperVessel(Vessel):
     params_class = VesselParams
     kernels = {"rhs": paper_rhs}
     equation = "(1)-(2)"
+    #: Fossen's non-dimensional model of a 76.2 m supply vessel (docs/models.md)
+    bis_length = 76.2
 
     @classmethod
     def mass_matrix(cls, params: VesselParams) -> np.ndarray:

@@ -15,6 +15,7 @@ from typing import Any
 
 from ..core.params import ConfigError
 from ..core.processes import ProcessStream, WorkerError, process_pool, stop_pool
+from ..sim.metrics import rms_label, status_label
 from . import figdata
 from .paper_runs import SCENARIOS, VARIANTS, RunRecord, simulations
 
@@ -93,7 +94,7 @@ class _Paper:
                 if kind == "run":
                     runs[record.name] = record
                     s = record.summary
-                    echo(f"{record.name:<16} {s['status']:<12} t_end={s['t_end']:8.3f} "
+                    echo(f"{record.name:<16} {status_label(s):<12} t_end={s['t_end']:8.3f} "
                          f"s  max R_n={s['max_R_n']:.4f}")
                     if v is not None:
                         self._figures(v, record.quantizer)
@@ -216,7 +217,7 @@ def _row(r: RunRecord) -> str:
     link = s["unquantized_per_s"]
     red_u = "—" if not s["transmissions_per_s_u"] else f"{link / s['transmissions_per_s_u']:.0f}x"
     red_r = "—" if not s["transmissions_per_s_r"] else f"{link / s['transmissions_per_s_r']:.0f}x"
-    return (f"| {s['quantizer_u']} | **{s['status']}** | {s['t_end']:.3f} | "
+    return (f"| {s['quantizer_u']} | **{status_label(s)}** | {s['t_end']:.3f} | "
             f"{s['max_R_n']:.4f} | {_f(s['rms_R_e_last_50s'])} | "
             f"{_f(s['transmissions_per_s_u'], '.1f')} | {_f(s['transmissions_per_s_r'], '.1f')} | "
             f"{link:.0f} | {red_u} / {red_r} |")
@@ -304,6 +305,7 @@ def render_report(results: dict[str, RunRecord], figures: bool,
     from .. import __version__
 
     sim = next(iter(results.values()))  # T, Ts and log_every: those of every run
+    window = rms_label(sim.summary)
     L = [
         "# Reproduction of Jiang, Mao, Su, Zheng (Symmetry 2021, 13, 2208)",
         "",
@@ -319,7 +321,7 @@ def render_report(results: dict[str, RunRecord], figures: bool,
         "R_e < b1(t) holds throughout, in all four scenarios.",
         "",
         "Columns: status; t_end = when the run ended [s]; max R_n = max R_e/b1 (< 1 keeps the "
-        "bound); RMS of R_e over the last 50 s of the horizon [m]; transmissions per second of "
+        f"bound); RMS of R_e over the {window} [m]; transmissions per second of "
         "the surge force and yaw moment (samples at which the sent value changes); the rate of "
         "an unquantized link that sends every sample; the reduction factor.",
         "",
@@ -330,7 +332,7 @@ def render_report(results: dict[str, RunRecord], figures: bool,
         kept = rq.ok
         verdicts.append((sc, kept, rn.ok))
         L += [f"## Scenario {sc}", "", f"{rq.description.split(';')[0]}.", "",
-              "| quantizer | status | t_end [s] | max R_n | RMS R_e last 50 s [m] | tx/s tau_u "
+              f"| quantizer | status | t_end [s] | max R_n | RMS R_e, {window} [m] | tx/s tau_u "
               "| tx/s tau_r | unquantized link [1/s] | reduction u / r |",
               "|---|---|---|---|---|---|---|---|---|", _row(rq), _row(rn), ""]
         if kept:
@@ -392,11 +394,11 @@ def render_report(results: dict[str, RunRecord], figures: bool,
               "Each failing scenario rerun with one change, to test the mechanism: "
               "`lambda1-held` sets c5 = 0 so lambda1_hat stays at 1 (no leakage of the surge "
               "gain); `no-disturbance` sets k_d = 0. Outputs under `diagnostics/`.", "",
-              "| run | status | t_end [s] | max R_n | RMS R_e last 50 s [m] |",
+              f"| run | status | t_end [s] | max R_n | RMS R_e, {window} [m] |",
               "|---|---|---|---|---|"]
         for n, r in diagnostics.items():
             s_ = r.summary
-            L.append(f"| {n} | **{s_['status']}** | {s_['t_end']:.3f} | {s_['max_R_n']:.4f} | "
+            L.append(f"| {n} | **{status_label(s_)}** | {s_['t_end']:.3f} | {s_['max_R_n']:.4f} | "
                      f"{_f(s_['rms_R_e_last_50s'])} |")
         L.append("")
     L += _drift(results)

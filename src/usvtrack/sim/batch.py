@@ -17,6 +17,7 @@ back in input order.
 from __future__ import annotations
 
 import os
+from collections import deque
 from collections.abc import Iterable, Iterator, Sequence
 from itertools import islice
 from typing import Any
@@ -156,6 +157,8 @@ def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
     chunk_size = chunk_size or 16
     first: list[Scenario | None] = [None]
     counter = [0]
+    labels: deque[tuple[int, dict[str, Any]]] = deque()  # of the cases sent, in order
+    ref: dict[str, Any] = {}
 
     def chunks() -> Iterator[list[Scenario]]:
         while True:
@@ -168,13 +171,22 @@ def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
                                       "must be a usvtrack Scenario")
                 if first[0] is None:
                     first[0] = c
+                    ref.update(c.to_dict())
                 _check_structure(first[0], c, counter[0])
+                if not keep_timeseries:
+                    labels.append((counter[0], changes(ref, first[0], c)))
                 counter[0] += 1
             yield chunk
 
+    def labelled(done: list[Any]) -> Iterator[Any]:
+        for r in done:
+            if not keep_timeseries:
+                r["case"], r["changed"] = labels.popleft()
+            yield r
+
     if workers == 1:
         for chunk in chunks():
-            yield from _run_chunk(chunk, keep_timeseries, log_every, vectorised)
+            yield from labelled(_run_chunk(chunk, keep_timeseries, log_every, vectorised))
         return
     with process_pool(workers) as pool:
         pending = []
@@ -187,7 +199,29 @@ def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
             if nxt is not None:
                 pending.append(pool.submit(_run_chunk, nxt, keep_timeseries, log_every,
                                            vectorised))
-            yield from done
+            yield from labelled(done)
+
+
+def changes(ref: dict[str, Any], first: Scenario, c: Scenario) -> dict[str, Any]:
+    """The dotted paths (and values) at which case ``c`` differs from the batch's first case
+    ``first`` (``ref``: its :meth:`~usvtrack.Scenario.to_dict`), its name and description
+    aside: what a batch summary's ``changed`` holds."""
+    if c is first:
+        return {}
+    mine = c.to_dict()
+    out: dict[str, Any] = {}
+    for key in dict.fromkeys([*ref, *mine]):
+        if key != "scenario":
+            _diff(ref.get(key), mine.get(key), key, out)
+    return out
+
+
+def _diff(a: Any, b: Any, path: str, out: dict[str, Any]) -> None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in dict.fromkeys([*a, *b]):
+            _diff(a.get(k), b.get(k), f"{path}.{k}", out)
+    elif a != b:
+        out[path] = b
 
 
 def simulate_batch(configs: Sequence[Scenario] | Iterable[Scenario], workers: int | None = None,
@@ -201,7 +235,9 @@ def simulate_batch(configs: Sequence[Scenario] | Iterable[Scenario], workers: in
     Returns
     -------
     list
-        The summaries (the same dicts as ``summary.json``) in input order; with
+        The summaries (the same dicts as ``summary.json``) in input order, each with two
+        more keys: ``case``, its index in ``configs``, and ``changed``, the dotted paths (and
+        values) at which it differs from ``configs[0]`` (``{}`` for the first); with
         ``keep_timeseries=True`` the full :class:`~usvtrack.Result` objects instead.
 
     Examples
@@ -210,8 +246,8 @@ def simulate_batch(configs: Sequence[Scenario] | Iterable[Scenario], workers: in
     >>> base = usvtrack.paper_scenario("I")
     >>> base = base.replace(simulation=base.simulation.replace(T=2.0))
     >>> cases = [base.set("initial.x", x) for x in (-6.0, -5.0, -4.0)]
-    >>> [s["status"] for s in usvtrack.simulate_batch(cases, workers=1)]
-    ['ok', 'ok', 'ok']
+    >>> [(s["case"], s["changed"], s["status"]) for s in usvtrack.simulate_batch(cases, workers=1)]
+    [(0, {}, 'ok'), (1, {'initial.x': -5.0}, 'ok'), (2, {'initial.x': -4.0}, 'ok')]
     """
     return list(iter_batch(configs, workers, keep_timeseries=keep_timeseries,
                            log_every=log_every, chunk_size=chunk_size, vectorised=vectorised))

@@ -6,14 +6,17 @@ from typing import Any
 
 import numpy as np
 
+from .layout import RMS_WINDOW
+
 __all__ = ["summarize", "required_surge_thrust", "failure_mechanism", "chatter_summary",
-           "SUMMARY_KEYS", "CHATTER_FRACTION", "CHATTER_GROWTH", "may_chatter"]
+           "SUMMARY_KEYS", "CHATTER_FRACTION", "CHATTER_GROWTH", "may_chatter", "status_label",
+           "rms_label", "rms_window", "horizon_note"]
 
 #: keys of every summary (and of ``summary.json``), in order
-SUMMARY_KEYS = ("scenario", "status", "message", "t_end", "samples", "max_R_n",
-                "rms_R_e_last_50s", "final_R_e", "transmissions_u", "transmissions_r",
-                "transmissions_per_s_u", "transmissions_per_s_r", "unquantized_per_s",
-                "effort_u", "effort_r", "iae", "itae", "total_variation_u",
+SUMMARY_KEYS = ("scenario", "status", "message", "t_end", "samples", "max_R_n", "bound_kept",
+                "rms_R_e_last_50s", "rms_window_s", "final_R_e", "transmissions_u",
+                "transmissions_r", "transmissions_per_s_u", "transmissions_per_s_r",
+                "unquantized_per_s", "effort_u", "effort_r", "iae", "itae", "total_variation_u",
                 "total_variation_r", "settling_time", "saturated_s_u", "saturated_s_r",
                 "rms_seen_position_error", "rms_seen_heading_error",
                 "quantizer_u", "quantizer_r", "controller", "vessel", "reference",
@@ -40,7 +43,13 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
     """The summary of a run, every key of :data:`SUMMARY_KEYS`: the run's numbers
     (:func:`usvtrack.sim.result.kernel_numbers`, where each is defined), how it ended, and
     the names of its components. ``unquantized_per_s = 1/Ts`` is the rate of a link that sends
-    every sample. All in ``docs/metrics.md``."""
+    every sample; ``bound_kept`` whether R_e stayed below b1 at every sample the run reached
+    (whether or not the law enforces the bound); ``rms_window_s`` the length of the window
+    ``rms_R_e_last_50s`` was taken over (the whole horizon when it is shorter than 50 s). All
+    in ``docs/metrics.md``."""
+    note = horizon_note(config.simulation)
+    if note is not None:
+        warnings = [note, *(warnings or [])]
     return {
         "scenario": config.name,
         "status": status,
@@ -48,7 +57,9 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
         "t_end": t_end,
         "samples": samples,
         "max_R_n": max_R_n,
+        "bound_kept": bool(max_R_n < 1.0),
         "rms_R_e_last_50s": rms_R_e_last_50s,
+        "rms_window_s": rms_window(config.simulation),
         "final_R_e": final_R_e,
         "transmissions_u": transmissions_u,
         "transmissions_r": transmissions_r,
@@ -78,6 +89,38 @@ def summarize(config: Any, *, status: str, message: str, t_end: float, samples: 
         "warnings": list(warnings or []),
         "failure": failure,
     }
+
+
+def rms_window(sim: Any) -> float:
+    """The length [s] of the window of ``rms_R_e_last_50s``: the last 50 s of the horizon, or
+    the whole horizon ``N Ts`` when it is shorter."""
+    return min(RMS_WINDOW, sim.n_steps * sim.Ts)
+
+
+def rms_label(summary: dict[str, Any]) -> str:
+    """What the RMS of R_e of ``summary`` is over, for a label: ``"last 50 s"`` or ``"whole
+    15 s run"``."""
+    w = summary.get("rms_window_s", RMS_WINDOW)
+    return f"last {w:g} s" if w >= RMS_WINDOW else f"whole {w:g} s run"
+
+
+def status_label(summary: dict[str, Any]) -> str:
+    """The status of ``summary`` as a line or a table shows it: a run that ended ``ok`` with
+    R_e outside the bound (a law that does not enforce it) says so."""
+    status = summary["status"]
+    if status == "ok" and summary.get("bound_kept") is False:
+        return f"ok, bound not kept (max R_n = {summary['max_R_n']:.3g})"
+    return status
+
+
+def horizon_note(sim: Any) -> str | None:
+    """A note when ``T`` is not a whole number of samples of ``Ts`` (the run's horizon is then
+    ``N Ts``, ``N = round(T/Ts)``), else None."""
+    end = sim.n_steps * sim.Ts
+    if abs(end - sim.T) <= 1e-9 * max(sim.T, sim.Ts):
+        return None
+    return (f"simulation.T = {sim.T:g} s is not a whole number of samples of Ts = {sim.Ts:g} s: "
+            f"the run's horizon is {sim.n_steps} samples, {end:.12g} s")
 
 
 def chatter_summary(chat: np.ndarray, Ts: float, N: int) -> tuple[dict[str, Any], list[str]]:

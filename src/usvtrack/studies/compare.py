@@ -25,6 +25,7 @@ from ..control.paper import PaperControllerParams, RobustControllerParams
 from ..control.quantizer import LogQuantizer, NoQuantizer
 from ..core.params import ConfigError
 from ..outputs.tables import write_table
+from ..sim.metrics import rms_label, rms_window, status_label
 from ..sim.result import Result
 from ..sim.simulate import simulate
 
@@ -66,7 +67,8 @@ VARIANTS: dict[str, tuple[str, Callable[[Scenario], Scenario]]] = {
     "robust": ("the robust variant (docs/robust.md)", _robust),
 }
 
-COMPARE_COLUMNS = ("variant", "status", "t_end", "max_R_n", "rms_R_e_last_50s", "effort_u",
+COMPARE_COLUMNS = ("variant", "status", "t_end", "max_R_n", "bound_kept", "rms_R_e_last_50s",
+                   "effort_u",
                    "effort_r", "transmissions_per_s_u", "transmissions_per_s_r",
                    "saturated_s_u", "saturated_s_r")
 
@@ -97,7 +99,8 @@ def compare(base: Scenario, out: str | Path, names: Sequence[str] = tuple(VARIAN
         r = simulate(c)
         r.save(out / c.name, every=10, format="csv")
         results[c.name] = r
-        echo(f"{c.name:<16} {r.status:<12} max R_n = {r.summary['max_R_n']:.4f}")
+        echo(f"{c.name:<16} {status_label(r.summary):<12} max R_n = "
+             f"{r.summary['max_R_n']:.4f}")
     rows = [_row(n, r) for n, r in results.items()]
     write_table(rows, COMPARE_COLUMNS, out / "compare", caption=f"Comparison on {base.name}")
     if figures:
@@ -124,8 +127,12 @@ def _fmt(v: Any) -> str:
 
 def _markdown(base: Scenario, rows: list[dict[str, Any]], figures: bool,
               quantities: Sequence[str]) -> str:
+    window = rms_label({"rms_window_s": rms_window(base.simulation)})
     L = [f"# Comparison on {base.name}", "", base.description, "",
-         "Control effort is ∫Q(τ)² dt of the applied commands; transmissions per second count "
+         "`bound_kept`: R_e stayed below b1(t) at every sample (a law without the prescribed-"
+         "performance transform, `no-ppc`, is not stopped at the bound, so it may end `ok` "
+         f"outside it); `rms_R_e_last_50s` is over the {window}. Control effort is ∫X² dt "
+         "and ∫N² dt of the forces the thrusters applied; transmissions per second count "
          "changes of the sent value (an unquantized link sends "
          f"{1.0 / base.simulation.Ts:.0f} per second); saturated time is that with an "
          "actuator limit active.", "",

@@ -62,7 +62,8 @@ def scenario(model: str, kind: str, speed: float | None = None, tau_r: float | N
     s = Scenario(name=f"{model}-{kind}", vessel=params, controller=ctrl,
                  disturbance=NoDisturbanceParams(), quantizer_u=NoQuantizer(),
                  quantizer_r=NoQuantizer())
-    s = s.replace(description=f"{kind} of the {model} vessel at {u0:g} m/s, tau_r = {tr:g}",
+    s = s.replace(description=f"{kind} of the {model} vessel at {u0:g} {comp.unit('speed')}, "
+                              f"tau_r = {tr:g} {comp.unit('moment')}",
                   initial=s.initial.replace(x=0.0, y=0.0, psi=0.0, u=u0, v=0.0, r=0.0),
                   performance=s.performance.replace(b0=1e9, b_inf=1e9),
                   simulation=s.simulation.replace(T=T, Ts=Ts))
@@ -119,6 +120,23 @@ def zigzag_numbers(res, angle_deg: float) -> dict[str, Any]:
     return out
 
 
+#: the kind of quantity of each number a manoeuvre reports
+_QUANTITY = {"speed": "speed", "tau_u": "force", "tau_r": "moment", "advance": "length",
+             "transfer": "length", "tactical_diameter": "length", "steady_diameter": "length",
+             "steady_speed": "speed", "time_to_first_flip": "time", "overshoot_1": "angle",
+             "overshoot_2": "angle"}
+
+
+def units_of(vessel: type) -> dict[str, str]:
+    """The unit of each number a manoeuvre of ``vessel`` reports (its model's system:
+    :meth:`usvtrack.Vessel.unit`)."""
+    return {k: vessel.unit(q) for k, q in _QUANTITY.items()}
+
+
+def _value(v: Any) -> str:
+    return format(v, ".4g") if isinstance(v, float) else str(v)
+
+
 def manoeuvre(model: str, kind: str, out: str | Path, *, speed: float | None = None,
               tau_r: float | None = None, angle_deg: float = 10.0, T: float | None = None,
               figures: bool = True, overwrite: bool = False) -> dict[str, Any]:
@@ -130,13 +148,17 @@ def manoeuvre(model: str, kind: str, out: str | Path, *, speed: float | None = N
             else zigzag_numbers(res, angle_deg))
     nums = {"model": model, "manoeuvre": kind, "speed": s.initial.u,
             "tau_u": s.controller.tau_u, "tau_r": s.controller.tau_r, **nums}
+    units = units_of(s.component("vessel"))
+    nums["units"] = {k: units[k] for k in nums if k in units}
     with atomic_dir(out, overwrite) as tmp:
         res.write(tmp, every=10)
         (tmp / "manoeuvre.json").write_text(json.dumps(nums, indent=2) + "\n", encoding="utf-8")
+        note = s.component("vessel").units_note()
         lines = [f"# {kind} of the {model} vessel", "", s.description, "",
-                 "| quantity | value |", "|---|---|"]
-        lines += [f"| {k} | {v:.4g} |" if isinstance(v, float) else f"| {k} | {v} |"
-                  for k, v in nums.items()]
+                 *([note + ".", ""] if note else []),
+                 "| quantity | value | unit |", "|---|---|---|"]
+        lines += [f"| {k} | {_value(v)} | {units.get(k, '')} |" for k, v in nums.items()
+                  if k != "units"]
         (tmp / "manoeuvre.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
         if figures:
             _figures(res, kind, tmp)
