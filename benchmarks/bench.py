@@ -194,6 +194,34 @@ def paper_time() -> dict:
     return {"value": wall, "unit": "s", "split": split}
 
 
+def vector_env(copies: int = 64, frame_skip: int = 100, steps: int = 200) -> dict:
+    """The Gymnasium vector environment's rate: ``copies`` copies of paper-I stepped together,
+    ``frame_skip`` samples per step, ``steps`` steps after a warm-up (best of 3), in
+    vehicle-samples per second; also the single environment's steps per second (frame_skip 1),
+    the figure an RL library's loop sees per environment."""
+    code = f"""
+import time, json, numpy as np, usvtrack
+from usvtrack.envs import TrackingEnv, TrackingVectorEnv
+s = usvtrack.paper_scenario("I")
+v = TrackingVectorEnv({copies}, s, frame_skip={frame_skip})
+v.reset(seed=0); a = np.zeros(({copies}, 2), dtype=np.float32); v.step(a)
+best = 1e9
+for _ in range(3):
+    v.reset(seed=0); t = time.perf_counter()
+    for _ in range({steps}): v.step(a)
+    best = min(best, time.perf_counter() - t)
+e = TrackingEnv(s, frame_skip=1); e.reset(seed=0); e.step(np.zeros(2, dtype=np.float32))
+t = time.perf_counter(); n = 20000
+for _ in range(n): e.step(np.zeros(2, dtype=np.float32))
+print(json.dumps({{"vector": {copies * frame_skip * steps} / best,
+                   "single": n / (time.perf_counter() - t)}}))
+"""
+    out = json.loads(_py(code))
+    return {"vector": {"value": out["vector"], "unit": "vehicle-samples/s",
+                       "detail": {"copies": copies, "frame_skip": frame_skip}},
+            "env_single": {"value": out["single"], "unit": "env steps/s", "detail": {}}}
+
+
 def machine() -> str:
     """The machine's name, CPU and the versions that matter."""
     import numba
@@ -300,6 +328,10 @@ def main() -> int:
         res[key] = {"value": out["cases"] / out["seconds"], "unit": "cases/s", "detail": out}
         print(f"  study {n} ({mode}): {out['seconds']:.2f} s", flush=True)
     res["paper"] = paper_time()
+    try:
+        res.update(vector_env())
+    except subprocess.CalledProcessError:  # gymnasium (the rl extra) not installed
+        pass
 
     base = json.loads(Path(args.baseline).read_text()) if args.baseline else {}
     rows = [
@@ -324,6 +356,9 @@ def main() -> int:
         (f"  {res['study_per_case']['detail']['cases']:,} cases, case by case (arrays=False)",
          "study_per_case"),
         ("usvtrack paper, warm cache, wall", "paper"),
+        *([("Gymnasium vector env, 64 copies of paper-I, frame_skip 100", "vector"),
+           ("  a single env, frame_skip 1, steps per second", "env_single")]
+          if "vector" in res else []),
     ]
     head = f"{'measurement':<62} {'value':>11} {'unit':<16} {'x reference':>11}"
     if base:

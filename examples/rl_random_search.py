@@ -35,9 +35,17 @@ def main(argv: list[str] | None = None) -> float:
     ap.add_argument("--horizon", type=float, default=20.0, help="episode length [s]")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    for name, value, lo in (("--iterations", args.iterations, 0), ("--episodes", args.episodes, 1)):
+        if value < lo:
+            ap.exit(2, f"{ap.prog}: {name} = {value}: must be an integer >= {lo}\n")
+    if not args.horizon > 0:
+        ap.exit(2, f"{ap.prog}: --horizon = {args.horizon:g}: must be a number > 0 [s]\n")
     s = usvtrack.paper_scenario("I")
     s = s.replace(simulation=s.simulation.replace(T=args.horizon))
-    env = gymnasium.make("usvtrack/Tracking-v0", scenario=s, frame_skip=100)
+    # the scales the starting gains W below were chosen for (the environment's own default,
+    # usvtrack.envs.scales, derives them from the scenario: docs/rl.md)
+    env = gymnasium.make("usvtrack/Tracking-v0", scenario=s, frame_skip=100, tau_u_max=4.0,
+                         tau_r_max=1.0)
     rng = np.random.default_rng(args.seed)
     W = np.zeros((2, len(usvtrack.envs.OBSERVATION_NAMES)))
     W[0, 0], W[1, 3] = 0.2, 1.0  # a start: surge on the along-track error, yaw on psi_e

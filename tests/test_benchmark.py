@@ -224,3 +224,21 @@ def test_figures_drawn_by_two_workers_are_those_of_one(quick, tmp_path):
         a, b = (np.asarray(Image.open(d / "figures" / name).convert("RGB"))
                 for d in (out, tmp_path / "two"))
         assert np.array_equal(a, b), name
+
+
+def test_the_benchmark_says_what_it_is_doing(tmp_path):
+    """Piped, the benchmark prints a plain line per scenario and the study's progress lines on
+    standard error (no silent wait); --no-progress prints none of them."""
+    out = tmp_path / "b"
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "benchmark", "quick", "--out",
+                        str(out), "--no-figures", "--workers", "1"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    n = len(load_suite("quick").of_role("test"))
+    for i in range(1, n + 1):
+        assert f"benchmark quick: scenario {i}/{n} " in r.stderr
+    assert " cases, " in r.stderr and "\r" not in r.stderr  # plain lines when piped
+    quiet = subprocess.run([sys.executable, "-m", "usvtrack", "benchmark", "quick", "--out",
+                            str(tmp_path / "q"), "--no-figures", "--workers", "1",
+                            "--no-progress"], capture_output=True, text=True)
+    assert quiet.returncode == 0 and "scenario 1/" not in quiet.stderr

@@ -115,12 +115,17 @@ def test_the_vector_environment_is_its_copies_stepped_at_once():
     so = [e.reset(seed=11 + i)[0] for i, e in enumerate(singles)]
     np.testing.assert_array_equal(vo, np.stack(so))
     rng = np.random.default_rng(2)
+    ended = [False] * 3
     for _ in range(50):
         a = rng.uniform(-1, 1, (3, 2))
         ov, rv, tv, trv, _ = venv.step(a)
         for i, e in enumerate(singles):
-            o, r, te, tr, _ = e.step(a[i])
+            if ended[i]:  # Gymnasium's next-step autoreset: this step resets the copy
+                (o, _info), r, te, tr = e.reset(), 0.0, False, False
+            else:
+                o, r, te, tr, _ = e.step(a[i])
             assert np.array_equal(ov[i], o) and rv[i] == r and (tv[i], trv[i]) == (te, tr)
+            ended[i] = te or tr
 
 
 def test_the_random_search_example_runs():
@@ -171,7 +176,37 @@ def test_python_controls_integrator_agrees_with_usvtracks_rk4():
                                          X0=[0, 0, 0, 0.3, 0, 0], solve_ivp_method="RK45",
                                          solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-12})
     ours = np.stack([r[n] for n in ("x", "y", "psi", "u", "v", "r")])
-    np.testing.assert_allclose(resp.states, ours, atol=1e-7)
+    np.testing.assert_allclose(resp.states, ours, atol=1e-9)
+    # python-control's defaults (RK45, rtol 1e-3): the README's 3.3e-3 m, the solver's error
+    loose = control.input_output_response(usvtrack.interop.to_nlsys(s), t, U,
+                                          X0=[0, 0, 0, 0.3, 0, 0])
+    assert 1e-3 < np.abs(loose.states - ours).max() < 1e-2
+
+
+def test_to_nlsys_takes_a_vessel_models_name():
+    by_name = usvtrack.interop.to_nlsys("cybership2")
+    s = usvtrack.load_config("cs2-circle")
+    by_scenario = usvtrack.interop.to_nlsys(s)
+    x, u = [1.0, 2.0, 0.3, 0.4, -0.05, 0.1], [1.0, 0.2, 0.1, -0.1, 0.05]
+    np.testing.assert_array_equal(by_name.updfcn(0.0, x, u), by_scenario.updfcn(0.0, x, u))
+    assert by_name.state_labels == ["x", "y", "psi", "u", "v", "r"]
+
+
+@pytest.mark.parametrize(("model", "u0", "unstable"), [
+    ("paper", 0.5, 0.7958), ("supply", 0.5, 0.8000), ("cybership2", 0.2, 0.2220),
+    ("cybership2", 0.5, 0.6538), ("otter", 1.0, None), ("otter", 1.5, 0.3494)])
+def test_the_straight_run_eigenvalues_of_docs_models(model, u0, unstable):
+    """docs/models.md's table: the sway-yaw block of the Jacobian about a straight run at u0
+    held by d11(u0) u0 (python-control's numerical linearisation of the compiled model)."""
+    comp = usvtrack.REGISTRIES["vessel"].get(model)
+    tau_u = float(comp.damping_matrix(comp.params_class(), (u0, 0.0, 0.0))[0, 0] * u0)
+    lin = control.linearize(usvtrack.interop.to_nlsys(model), [0, 0, 0, u0, 0, 0],
+                            [tau_u, 0, 0, 0, 0])
+    lam = np.sort(np.linalg.eigvals(lin.A[4:, 4:]).real)
+    if unstable is None:
+        assert lam.max() < 0
+    else:
+        assert lam.max() == pytest.approx(unstable, abs=1e-3)
 
 
 # ---------------------------------------------------------------- animation, paper-ready outputs

@@ -92,6 +92,7 @@ def test_manoeuvre_numbers_carry_their_units(tmp_path):
     assert "| overshoot_1 |" in (tmp_path / "z" / "manoeuvre.md").read_text()
     p = _cli("manoeuvre", "paper", "turning-circle", "--out", tmp_path / "t", "--no-figures")
     lines = _numbers(p.stdout)
-    assert lines["advance"].endswith(" L") and lines["speed"].endswith(" √(gL)")
+    # the paper's vessel: lengths as the paper writes them, its forces non-dimensional
+    assert lines["advance"].endswith(" m") and lines["tau_u"].endswith(" non-dim.")
     md = (tmp_path / "t" / "manoeuvre.md").read_text()
     assert f"√(L/g) = {math.sqrt(76.2 / 9.81):.4g} s" in md and "non-dimensional" in md

@@ -90,3 +90,41 @@ def test_components_name_shows_one_component_whole():
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "did you mean 'gnss'?" in bad.stderr
     assert bad.stderr.count("\n") == 1
+
+
+def test_switching_a_component_in_a_file_names_every_key_left_behind(tmp_path):
+    """[reference] kind = "target" changed to "circle", the target's keys left in the table:
+    one message names all of them, whose they are and what the circle takes."""
+    f = tmp_path / "s.toml"
+    f.write_text('[reference]\nkind = "circle"\nR = 4.0\nU_d = 0.5\nx_d0 = 1.0\npsi_d0 = 0.1\n')
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "run", str(f), "--out",
+                        str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and not (tmp_path / "o").exists()
+    assert ("unknown keys of reference 'circle': remove U_d, x_d0, psi_d0 (parameters of "
+            "reference 'target'") in r.stderr
+    circle = usvtrack.REGISTRIES["reference"].get("circle").params_class.field_names()
+    assert f"allowed keys: {', '.join(circle)}" in r.stderr
+    f.write_text('[reference]\nkind = "circle"\nR = 4.0\n')  # what the message asked for
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "run", str(f), "--out",
+                        str(tmp_path / "o"), "--no-figures"], capture_output=True, text=True)
+    assert r.returncode in (0, 1), r.stderr
+
+
+def test_a_sweep_never_writes_beside_other_outputs(tmp_path):
+    """A run's directory is not a study's: sweep refuses it, with or without --force-new, and
+    names no --overwrite it does not have."""
+    run, study = tmp_path / "run", tmp_path / "st.toml"
+    assert subprocess.run([sys.executable, "-m", "usvtrack", "run", "paper-I", "--out", str(run),
+                           "--no-figures"], capture_output=True).returncode == 0
+    before = sorted(p.name for p in run.iterdir())
+    study.write_text('[study]\nname = "s"\nbase = "paper-I"\nseed = 1\n[set]\n'
+                     '"simulation.T" = 0.1\n[[vary]]\nfield = "initial.x"\nvalues = [-5.0]\n')
+    for extra in ([], ["--force-new"]):
+        r = subprocess.run([sys.executable, "-m", "usvtrack", "sweep", str(study), "--out",
+                            str(run), *extra], capture_output=True, text=True)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert "exists and is not empty" in r.stderr and "--overwrite" not in r.stderr
+        assert sorted(p.name for p in run.iterdir()) == before
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "sweep", str(study), "--out",
+                        str(tmp_path / "new")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr

@@ -167,3 +167,28 @@ def test_bad_world_input_is_one_line_exit_2_nothing_created(tmp_path, toml, fiel
     assert len(lines) == 1 and lines[0].startswith(f"usvtrack: error: {field}"), r.stderr
     assert ("must" in lines[0] or "known:" in lines[0]) and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+def test_a_constant_sway_force_drifts_a_vessel_at_rest_as_the_closed_form_says():
+    """Open loop at zero command, a constant sway force Y on the paper's vessel at rest: with
+    the diagonal model, ``m22 v̇ = Y − d22(v) v`` — v rises to the root of d22(v) v = Y, the
+    heading and surge stay at 0 (the yaw moment is zero and the Munk moment needs u)."""
+    Y = 0.002
+    s = usvtrack.paper_scenario("I", quantizer="none").set_all([
+        ("controller.name", "open-loop"), ("controller.tau_u", 0.0), ("controller.tau_r", 0.0),
+        ("disturbance.kind", "constant"), ("disturbance.tau_wv", Y), ("initial.u", 0.0),
+        ("initial.psi", 0.0), ("simulation.T", 400.0), ("simulation.Ts", 0.01)])
+    r = usvtrack.simulate(s)
+    assert r.status == "ok"
+    np.testing.assert_array_equal(r["tau_wv"], Y)
+    comp = s.component("vessel")
+    v_inf = _root(lambda v: comp.damping_matrix(s.vessel, (0.0, v, 0.0))[1, 1] * v - Y, 0.0, 1.0)
+    assert r["v"][-1] == pytest.approx(v_inf, rel=1e-3)
+    assert np.abs(r["u"]).max() == 0.0 and np.abs(r["psi"]).max() == 0.0
+
+
+def _root(f, a, b):
+    for _ in range(200):
+        m = 0.5 * (a + b)
+        a, b = (m, b) if f(m) < 0 else (a, m)
+    return 0.5 * (a + b)

@@ -175,6 +175,7 @@ def _parser() -> argparse.ArgumentParser:
     bm.add_argument("--no-figures", action="store_true", help="skip the overlay figures")
     bm.add_argument("--overwrite", action="store_true",
                     help="replace an output directory that holds something else")
+    bm.add_argument("--no-progress", action="store_true", help="no progress output")
 
     tu = sub.add_parser("tune", help="seeded random search of a controller's declared gains on "
                         "a suite's training scenarios: a TOML fragment of the best")
@@ -186,6 +187,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="gain sets drawn")
     tu.add_argument("--seed", type=int, default=2026, help="seed of the draws, an integer >= 0")
     _pool_options(tu)
+    tu.add_argument("--no-progress", action="store_true", help="no progress output")
 
     mv = sub.add_parser("manoeuvre", help="a turning circle or zig-zag of a vessel model: "
                         "figures and the usual numbers")
@@ -204,6 +206,14 @@ def _parser() -> argparse.ArgumentParser:
     mv.add_argument("--no-figures", action="store_true", help="skip the figure")
     mv.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     _figure_options(mv)
+
+    pl = sub.add_parser("plot", help="redraw the figures of a run directory written by "
+                        "'usvtrack run' (another --format or --style), without simulating")
+    pl._sub = "plot"
+    pl.add_argument("run_dir", metavar="RUN_DIR", help="a directory written by 'usvtrack run'")
+    pl.add_argument("--out", required=True, help="directory for the figures")
+    pl.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    _figure_options(pl)
 
     an = sub.add_parser("animate", help="an animation (GIF, or MP4 with ffmpeg) of a run "
                         "directory written by 'usvtrack run'")
@@ -448,6 +458,18 @@ def _dispatch(args: argparse.Namespace) -> int:
             print(f"{k:<20} {value}" + (f" {units[k]}" if k in units and v is not None
                                         else ""))
         return 0
+    if args.cmd == "plot":
+        from .sim.result import Result
+
+        result = Result.load(args.run_dir)  # a bad RUN_DIR creates nothing
+        check_out(args.out, args.overwrite)
+        from .outputs.plots import save_figures
+
+        with atomic_dir(args.out, args.overwrite) as tmp:
+            paths = save_figures(result, tmp)
+        print(f"{len(paths)} figures of {result.config.name} ({len(result)} recorded rows) in "
+              f"{args.out}")
+        return 0
     if args.cmd == "animate":
         from .outputs.animate import animate, print_progress
 
@@ -564,7 +586,7 @@ def _benchmark(args: argparse.Namespace) -> int:
                 "resumes the benchmark")
     rows = run_benchmark(suite, args.out, workers=args.workers, dask=args.dask,
                          dask_timeout=args.dask_timeout, figures=not args.no_figures,
-                         overwrite=args.overwrite)
+                         overwrite=args.overwrite, progress=not args.no_progress)
     ok = sum(r["status"] == "ok" for r in rows)
     print(f"{len(rows)} runs ({ok} ok); leaderboard: {Path(args.out) / 'leaderboard.md'}")
     return 0
@@ -582,7 +604,7 @@ def _tune(args: argparse.Namespace) -> int:
                 "resumes the search")
     r = run_tuning(args.controller, suite, args.out, candidates=args.candidates,
                    seed=args.seed, workers=args.workers, dask=args.dask,
-                   dask_timeout=args.dask_timeout)
+                   dask_timeout=args.dask_timeout, progress=not args.no_progress)
     what = (f"candidate {r['best']} scores {r['score']:.6g} (defaults {r['default_score']:.6g})"
             if r["improved"] else f"no candidate beat the defaults ({r['default_score']:.6g})")
     print(f"{args.controller}: {what}; gains: {Path(args.out) / 'tuned.toml'}")
@@ -597,7 +619,9 @@ def _sweep(args: argparse.Namespace) -> int:
     _check_pool(args)
     out = Path(args.out)
     if stored_digest(out) is None:  # a directory holding a study is run_study's to judge
-        check_out(out, overwrite=args.force_new)
+        others = out.is_dir() and any(not p.name.startswith(STORE) for p in out.iterdir())
+        if others or not out.is_dir():  # a sweep never writes beside other outputs
+            check_out(out, replace=None)
     _kept[0] = (f"every finished chunk is kept in {out / STORE}; run the same command again to "
                 "resume")
     res = run_study(study, out, workers=args.workers, dask=args.dask,

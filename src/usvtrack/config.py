@@ -218,6 +218,23 @@ class Scenario:
         x_d0, y_d0, _ = self.eta_d0
         return math.hypot(x_d0 - self.initial.x, y_d0 - self.initial.y)
 
+    def command_limits(self) -> tuple[float | None, float | None]:
+        """The largest ``|τ_u|`` and ``|τ_r|`` the vessel can be given, per channel: the
+        actuator's limit where it is finite, else the thrusters' (:meth:`usvtrack.Thruster.
+        force_limits`), else None (no limit)."""
+        act = self.actuator
+        own = (getattr(act, "tau_u_max", math.inf), getattr(act, "tau_r_max", math.inf))
+        thr = self.component("thruster").force_limits(self.thruster)
+        out = []
+        for i in (0, 1):
+            if math.isfinite(own[i]):
+                out.append(float(own[i]))
+            elif thr is not None and math.isfinite(thr[i]):
+                out.append(float(thr[i]))
+            else:
+                out.append(None)
+        return out[0], out[1]
+
     @property
     def b1_0(self) -> float:
         """``b1(0) = b0``."""
@@ -402,7 +419,28 @@ def _component_params(slot: Slot, table: dict[str, Any]) -> Params:
     if isinstance(name, list) and slot.combinable:
         return params_from_table(slot.registry, name, table, slot.table)
     comp = slot.registry.get(name, f"{slot.table}.{slot.registry.key}")
+    _foreign_keys(slot, name, comp, table)
     return comp.params_class.from_dict(table, slot.table)
+
+
+def _foreign_keys(slot: Slot, name: str, comp: type[Component], table: dict[str, Any]) -> None:
+    """Refuse, in one message, every key of ``table`` that ``comp`` does not take when there
+    are several or one belongs to another component of the slot (a table left from the
+    component selected before): what must change, all at once."""
+    own = comp.params_class.field_names()
+    unknown = [k for k in table if k not in own]
+    owners = {k: [n for n in slot.registry.names() if n != name
+                  and k in slot.registry.get(n).params_class.field_names()] for k in unknown}
+    if not unknown or (len(unknown) == 1 and not owners[unknown[0]]):
+        return  # none, or one mistyped key: from_dict names it with the nearest one
+    others = sorted({n for ns in owners.values() for n in ns},
+                    key=lambda n: -sum(n in ns for ns in owners.values()))
+    whose = (f" (parameters of {slot.registry.kind} {others[0]!r}" + (
+        " and others" if len(others) > 1 else "") + ")") if others else ""
+    raise ConfigError(f"{slot.table}.{unknown[0]}", table[unknown[0]],
+                      f"unknown key{'s' if len(unknown) > 1 else ''} of {slot.registry.kind} "
+                      f"{name!r}: remove {', '.join(unknown)}{whose}; allowed keys: "
+                      f"{', '.join(own) or 'none'}")
 
 
 def _selected(slot: Slot, name: Any, path: str) -> type[Component]:

@@ -257,14 +257,19 @@ class Vessel(Component):
     #: times are in √(L/g), speeds in √(gL), forces in m g, moments in m g L, with m the
     #: vessel's mass); None for a model in SI units
     bis_length: ClassVar[float | None] = None
+    #: the hull's length in the model's unit of length (1 for a bis model: L), for scales (the
+    #: Gymnasium environment's action and observation scales) and drawings; None: unknown
+    length: ClassVar[float | None] = None
 
     #: SI units of the quantities outputs label, and their bis counterparts
     _SI_UNITS: ClassVar[dict[str, str]] = {"length": "m", "speed": "m/s", "time": "s",
                                             "rate": "rad/s", "force": "N", "moment": "N m",
                                             "angle": "deg"}
-    _BIS_UNITS: ClassVar[dict[str, str]] = {"length": "L", "speed": "√(gL)", "time": "√(L/g)",
-                                             "rate": "rad/√(L/g)", "force": "mg",
-                                             "moment": "mgL", "angle": "deg"}
+    #: a bis model's lengths, speeds and times are labelled as the paper writes them (m, m/s,
+    #: s); its forces and moments, which the paper leaves without a unit, "non-dim."
+    _BIS_UNITS: ClassVar[dict[str, str]] = {"length": "m", "speed": "m/s", "time": "s",
+                                             "rate": "rad/s", "force": "non-dim.",
+                                             "moment": "non-dim.", "angle": "deg"}
 
     @classmethod
     def unit(cls, quantity: str) -> str:
@@ -278,10 +283,11 @@ class Vessel(Component):
         if not cls.bis_length:
             return ""
         L = cls.bis_length
-        return (f"{cls.name} is a non-dimensional (bis) model: lengths in ship lengths L = "
-                f"{L:g} m, times in √(L/g) = {math.sqrt(L / 9.81):.4g} s, speeds in √(gL) = "
-                f"{math.sqrt(9.81 * L):.4g} m/s, forces in mg and moments in mgL (the paper "
-                "writes its lengths as metres)")
+        return (f"{cls.name} is a non-dimensional (bis) model: its lengths, speeds and times are "
+                "labelled m, m/s and s as the paper writes them, though in Fossen's bis system "
+                f"they are ship lengths L = {L:g} m, √(gL) = {math.sqrt(9.81 * L):.4g} m/s and "
+                f"√(L/g) = {math.sqrt(L / 9.81):.4g} s; its forces and moments are "
+                "non-dimensional (units of mg and mgL)")
 
     @classmethod
     def mass_matrix(cls, params: Params) -> np.ndarray:
@@ -455,6 +461,12 @@ class Thruster(Component):
 
     kind = "thruster"
     roles = ("init", "step")
+
+    @classmethod
+    def force_limits(cls, params: Params) -> tuple[float, float] | None:
+        """The largest surge force ahead and yaw moment (magnitude) the thrusters can apply
+        with ``params``, for scales (the Gymnasium environment's actions); None: no limit."""
+        return None
 
     @classmethod
     def _exercise(cls, kp, params, scenario) -> None:

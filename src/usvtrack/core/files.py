@@ -30,9 +30,11 @@ def umask() -> int:
     return mask
 
 
-def check_out(path: str | Path, overwrite: bool = False, option: str = "--out") -> Path:
+def check_out(path: str | Path, overwrite: bool = False, option: str = "--out",
+              replace: str | None = "--overwrite to replace it") -> Path:
     """Validate an output directory: not empty text, not a file, and empty or absent unless
-    ``overwrite``. Creates nothing."""
+    ``overwrite``. Creates nothing. ``replace``: how the command replaces a directory, named in
+    the error (None: it does not)."""
     if str(path).strip() == "":
         raise ConfigError(option, str(path), "must name a directory (it is empty)")
     out = Path(path)
@@ -40,7 +42,7 @@ def check_out(path: str | Path, overwrite: bool = False, option: str = "--out") 
         raise ConfigError(option, str(path), "must be a directory (a file of that name exists)")
     if out.is_dir() and any(out.iterdir()) and not overwrite:
         raise ConfigError(option, str(path), "exists and is not empty: choose another "
-                          "directory, or --overwrite to replace it")
+                          "directory" + (f", or {replace}" if replace else ""))
     parent = out.resolve().parent
     while not parent.exists():
         parent = parent.parent

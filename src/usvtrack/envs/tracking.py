@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -36,10 +36,64 @@ from ..core.status import Status
 from ..sim.machine import LoopMachine
 
 __all__ = ["TrackingEnv", "TrackingVectorEnv", "RewardWeights", "InitialDistribution",
-           "OBSERVATION_NAMES"]
+           "OBSERVATION_NAMES", "OBSERVATION_QUANTITIES", "Scales", "scales"]
 
 OBSERVATION_NAMES = ("x_e_body", "y_e_body", "R_e", "psi_e", "u", "v", "r", "xd_dot", "yd_dot",
                      "psi_d_dot", "b1", "R_n")
+#: the kind of quantity of each observation, for its unit and its normalising scale
+OBSERVATION_QUANTITIES = ("length", "length", "length", "angle", "speed", "speed", "rate",
+                          "speed", "speed", "rate", "length", "ratio")
+#: the normalised observation is clipped to ±this
+OBS_CLIP = 10.0
+
+
+class Scales(NamedTuple):
+    """What the environment's numbers are measured against (docs/rl.md): the command that
+    action ±1 means per channel, with where it came from, and the observation's scales."""
+
+    tau_u: float
+    tau_r: float
+    source_u: str
+    source_r: str
+    #: b1(0), the reference's speed U (or 0.1 L per unit time if it is still) and U/L
+    length: float
+    speed: float
+    rate: float
+
+    def observation(self) -> np.ndarray:
+        """The scale of each observation of :data:`OBSERVATION_NAMES`."""
+        by = {"length": self.length, "angle": math.pi, "speed": self.speed, "rate": self.rate,
+              "ratio": 1.0}
+        return np.array([by[q] for q in OBSERVATION_QUANTITIES])
+
+
+def scales(s: Scenario) -> Scales:
+    """The action and observation scales of scenario ``s`` (docs/rl.md, "Actions").
+
+    Each channel's command at action ±1 is the actuator's limit where it is finite, else the
+    thrusters' (:meth:`usvtrack.Thruster.force_limits`), else derived from the vessel:
+    ``τ_u = 2 d11(2U) 2U``, twice the surge force that holds twice the reference's speed
+    ``U``, and ``τ_r = 4 m33 (π/2) (U/L)²``, the moment that turns the hull (length ``L``) by a
+    right angle, from rest to rest, in the time it takes to travel its length.
+    """
+    vessel, vp = s.component("vessel"), s.vessel
+    L = vessel.length or 1.0
+    ref = s.component("reference")
+    out = ref.kernel("output")(0.0, s.eta_d0, ref.kernel_params(s.reference, s))
+    U = math.hypot(out[3], out[4]) or 0.1 * L
+    derived = (2.0 * float(vessel.damping_matrix(vp, (2 * U, 0.0, 0.0))[0, 0]) * 2 * U,
+               4.0 * float(vessel.mass_matrix(vp)[2, 2]) * (math.pi / 2) * (U / L) ** 2)
+    lim = s.command_limits()
+    own = (s.actuator, s.thruster)
+    chosen = []
+    for i in (0, 1):
+        if lim[i] is None:
+            chosen.append((derived[i], f"derived from vessel {s.component_name('vessel')!r}"))
+        elif math.isfinite(getattr(own[0], ("tau_u_max", "tau_r_max")[i], math.inf)):
+            chosen.append((lim[i], "actuator limit"))
+        else:
+            chosen.append((lim[i], f"thrusters {s.component_name('thruster')!r}"))
+    return Scales(chosen[0][0], chosen[1][0], chosen[0][1], chosen[1][1], s.b1_0, U, U / L)
 
 
 @dataclass(frozen=True)
@@ -76,8 +130,9 @@ class TrackingEnv(gym.Env):
     scenario : Scenario or str
         The world: a scenario, preset name or TOML file (its controller slot is ignored except
         for whether the bound ends an episode, see ``stop_at_bound``).
-    tau_u_max, tau_r_max : float
-        The command that action ±1 means.
+    tau_u_max, tau_r_max : float, optional
+        The command that action ±1 means (default: :func:`scales`, from the scenario's
+        actuator, thrusters or vessel).
     frame_skip : int
         Control samples per step.
     initial : InitialDistribution or None
@@ -85,6 +140,10 @@ class TrackingEnv(gym.Env):
     reward : RewardWeights
     stop_at_bound : bool
         End an episode when R_n reaches 1.
+    observation : {"raw", "normalised"}
+        ``raw``: the numbers in the vessel's units (float64, unbounded); ``normalised``: each
+        divided by its scale (:meth:`Scales.observation`: lengths by b1(0), angles by π, speeds
+        by the reference's speed, rates by U/L), float32, clipped to ±10.
 
     Examples
     --------
@@ -97,15 +156,23 @@ class TrackingEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario: Scenario | str = "paper-I", *, tau_u_max: float = 4.0,
-                 tau_r_max: float = 1.0, frame_skip: int = 1,
+    def __init__(self, scenario: Scenario | str = "paper-I", *, tau_u_max: float | None = None,
+                 tau_r_max: float | None = None, frame_skip: int = 1,
                  initial: InitialDistribution | None = InitialDistribution(),
-                 reward: RewardWeights = RewardWeights(), stop_at_bound: bool = True) -> None:
+                 reward: RewardWeights = RewardWeights(), stop_at_bound: bool = True,
+                 observation: str = "raw") -> None:
         self.scenario = scenario if isinstance(scenario, Scenario) else load_config(scenario)
+        self.scales = scales(self.scenario)
+        tau_u_max = self.scales.tau_u if tau_u_max is None else tau_u_max
+        tau_r_max = self.scales.tau_r if tau_r_max is None else tau_r_max
         if not (tau_u_max > 0 and tau_r_max > 0):
             raise ValueError("tau_u_max and tau_r_max must be > 0")
         if int(frame_skip) < 1:
             raise ValueError("frame_skip must be an integer >= 1")
+        if observation not in ("raw", "normalised"):
+            raise ValueError("observation must be 'raw' or 'normalised'")
+        self.normalised = observation == "normalised"
+        self._obs_scale = self.scales.observation()
         self.limits = (float(tau_u_max), float(tau_r_max))
         self.frame_skip = int(frame_skip)
         self.initial = initial
@@ -116,9 +183,11 @@ class TrackingEnv(gym.Env):
         self._args = self.machine.args
         self.Ts = self._args.Ts
         self.N = self._args.N
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(OBSERVATION_NAMES),),
-                                            dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        n = len(OBSERVATION_NAMES)
+        self.observation_space = (
+            spaces.Box(-OBS_CLIP, OBS_CLIP, shape=(n,), dtype=np.float32) if self.normalised
+            else spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float64))
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -126,7 +195,7 @@ class TrackingEnv(gym.Env):
         super().reset(seed=seed)
         self.machine.reset(self._draw_initial())
         obs, _R_n = self._observe()
-        return obs, self._info(Status.OK, 0, (0, 0))
+        return self.present(obs), self._info(Status.OK, 0, (0, 0))
 
     def step(self, action):
         """Hold the scaled action over ``frame_skip`` samples."""
@@ -139,7 +208,7 @@ class TrackingEnv(gym.Env):
         obs, reward, terminated, finite = _outcome(obs, R_n, status, (a_u, a_r), trans,
                                                    self.weights)
         truncated = not terminated and self._k >= self.N
-        return obs, reward, terminated, bool(truncated), self._info(
+        return self.present(obs), reward, terminated, bool(truncated), self._info(
             Status(status) if finite else Status.DIVERGED, self._k, trans)
 
     # ------------------------------------------------------------------ helpers
@@ -163,9 +232,18 @@ class TrackingEnv(gym.Env):
                                               case.parts.reference, case.pf)
         return np.array(obs), float(R_n)
 
+    def present(self, obs: np.ndarray) -> np.ndarray:
+        """The observation as the agent gets it (raw, or normalised: :class:`Scales`)."""
+        if not self.normalised:
+            return obs
+        return np.clip(obs / self._obs_scale, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+
     def _info(self, status: Status, k: int, trans) -> dict[str, Any]:
+        """``t``; ``state``, the true ``(x, y, ψ, u, v, r, η_d)``; ``status``; ``transmissions``,
+        per channel ``(u, r)`` the samples of this step at which the quantizer's sent value
+        changed (what the run's summary counts)."""
         return {"t": k * self.Ts, "state": np.array(self._state[0]), "status": status.label,
-                "transmissions": trans}
+                "transmissions": (int(trans[0]), int(trans[1]))}
 
     @property
     def _state(self) -> Any:
@@ -248,7 +326,7 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         for i in range(self.num_envs):
             self._take(i)
         self._done[:] = False
-        return self._obs.copy(), {}
+        return self.envs[0].present(self._obs.copy()), {}
 
     def step(self, actions):
         e = self.envs[0]
@@ -273,4 +351,4 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
             self._take(i)
             obs[i], rew[i], term[i], trunc[i] = self._obs[i], 0.0, False, False
         self._done = term | trunc
-        return obs, rew, term, trunc, {}
+        return e.present(obs), rew, term, trunc, {"transmissions": trans}

@@ -28,8 +28,9 @@ def to_nlsys(model: Scenario | Params | str, name: str | None = None) -> Any:
     Parameters
     ----------
     model : Scenario, vessel parameters, or str
-        A scenario (its vessel is used), a preset name or TOML file, or the parameter object of
-        a vessel component (``usvtrack.models.paper_vessel.VesselParams()``).
+        A scenario (its vessel is used), a vessel model's name (``"cybership2"``: its default
+        parameters), a preset name or TOML file, or the parameter object of a vessel component
+        (``usvtrack.models.paper_vessel.VesselParams()``).
     name : str, optional
         The system's name (default: the vessel component's).
 
@@ -51,7 +52,11 @@ def to_nlsys(model: Scenario | Params | str, name: str | None = None) -> Any:
     import control
 
     if isinstance(model, str):
-        model = load_config(model)
+        from ..core.component import REGISTRIES
+
+        vessels = REGISTRIES["vessel"]
+        model = (vessels.get(model).params_class() if model in vessels
+                 else load_config(model))
     params = model.vessel if isinstance(model, Scenario) else model
     comp = component_of(params)
     if not issubclass(comp, Vessel):

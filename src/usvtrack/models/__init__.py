@@ -11,7 +11,7 @@ import pkgutil
 from ..core.component import REGISTRIES
 from .actuator import Saturation
 from .current import Current
-from .disturbance import NoDisturbance, Sinusoid
+from .disturbance import ConstantForces, NoDisturbance, Sinusoid
 from .gauss_markov import GaussMarkov
 from .hulls import CyberShip2, SupplyVessel
 from .link import IdealLink, LossyLink
@@ -42,6 +42,7 @@ DISTURBANCES.add(NoDisturbance)
 DISTURBANCES.add(GaussMarkov)
 DISTURBANCES.add(Current)
 DISTURBANCES.add(Waves)
+DISTURBANCES.add(ConstantForces)
 
 ACTUATORS = REGISTRIES["actuator"]
 ACTUATORS.add(Saturation)

@@ -1,6 +1,8 @@
-"""External disturbances: the paper's sinusoid (73) and none.
+"""External disturbances: the paper's sinusoid (73), constant forces and none.
 
 Sinusoid (73): ``τ_w = k_d [sin(ω t), cos(ω t), sin(ω t)]``, ω = 0.01 rad/s in the paper.
+Constant: ``τ_w = (τ_wu, τ_wv, τ_wr)`` in the body axes at every instant (a steady push, e.g.
+a constant sway force for a drift test).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from ..core.params import Params, param
 from ..core.trig import rotate
 
 __all__ = ["SinusoidParams", "Sinusoid", "NoDisturbanceParams", "NoDisturbance",
-           "DisturbanceParams"]
+           "ConstantForcesParams", "ConstantForces", "DisturbanceParams"]
 
 K_D, OMEGA = range(2)
 
@@ -91,3 +93,34 @@ class NoDisturbance(Disturbance):
     source = "-"
     params_class = NoDisturbanceParams
     kernels = {"init": no_state, "update": keep_state, "stages": zero_stages}
+
+
+@dataclass(frozen=True)
+class ConstantForcesParams(Params):
+    """Forces and moment held constant in the body axes."""
+
+    section = "disturbance"
+    tau_wu: float = param(0.0, unit="N", doc="surge force (body axes)")
+    tau_wv: float = param(0.0, unit="N", doc="sway force (body axes)")
+    tau_wr: float = param(0.0, unit="N m", doc="yaw moment")
+
+    def to_array(self) -> np.ndarray:
+        return np.array([self.tau_wu, self.tau_wv, self.tau_wr])
+
+
+@kernel
+def constant_stages(t, h, state, p):
+    """The same forces at every stage."""
+    w = (p[0], p[1], p[2])
+    return w, w, w
+
+
+class ConstantForces(Disturbance):
+    """Constant body-axis forces: a steady push (a sway force the laws cannot cancel directly,
+    a drift test, a bias a law's integral action must take up)."""
+
+    name = "constant"
+    description = "forces and a moment held constant in the body axes"
+    source = "-"
+    params_class = ConstantForcesParams
+    kernels = {"init": no_state, "update": keep_state, "stages": constant_stages}

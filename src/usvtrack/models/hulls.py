@@ -147,6 +147,7 @@ class SupplyVessel(GeneralVessel):
     kernels = {"rhs": supply_rhs}
     equation = "M nu' + C(nu) nu + D(nu) nu = tau (Fossen 2011)"
     bis_length = 76.2
+    length = 1.0  # one ship length, the bis unit
 
     @classmethod
     def damping_matrix(cls, params: SupplyParams, nu) -> np.ndarray:
@@ -212,6 +213,7 @@ class CyberShip2(GeneralVessel):
     name = "cybership2"
     description = "CyberShip II, 1:70 model supply ship, 1.255 m (NTNU), SI units"
     source = "Skjetne, Smogeli & Fossen, MIC 25(1) 2004; as coded in colav-simulator, TUD_RL"
+    length = 1.255  # m, the 1:70 model (TUD_RL, colav-simulator)
     params_class = CyberShip2Params
     kernels = {"rhs": cybership2_rhs}
     equation = "M nu' + C(nu) nu + D(nu) nu = tau (Skjetne et al. 2004)"

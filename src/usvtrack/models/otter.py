@@ -216,6 +216,7 @@ class Otter(GeneralVessel):
     description = "Otter USV, 2.0 m catamaran, 80 kg: 3-DOF reduction of Fossen's 6-DOF model"
     source = ("Fossen's Python Vehicle Simulator otter.py / MSS otter.m; Fossen 2021, "
               "Handbook of Marine Craft Hydrodynamics and Motion Control, 2nd ed.")
+    length = 2.0  # m (Fossen's otter.py)
     params_class = OtterParams
     kernels = {"rhs": otter_rhs}
     equation = "M nu' + C(nu) nu + D(nu) nu = tau (Fossen 2021, Otter in 3 DOF)"

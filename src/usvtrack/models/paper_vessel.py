@@ -97,6 +97,7 @@ class PaperVessel(Vessel):
     equation = "(1)-(2)"
     #: Fossen's non-dimensional model of a 76.2 m supply vessel (docs/models.md)
     bis_length = 76.2
+    length = 1.0  # one ship length, the bis unit
 
     @classmethod
     def mass_matrix(cls, params: VesselParams) -> np.ndarray:

@@ -133,6 +133,12 @@ class ThrustLag(Thruster):
     kernels = {"init": at_rest, "step": thrust_lag_step}
 
     @classmethod
+    def force_limits(cls, params: ThrustLagParams) -> tuple[float, float] | None:
+        """The clipping limits, if both are finite."""
+        lim = (float(params.tau_u_max), float(params.tau_r_max))
+        return lim if all(map(math.isfinite, lim)) else None
+
+    @classmethod
     def kernel_params(cls, params: ThrustLagParams, scenario: Any) -> tuple:
         Ts = scenario.simulation.Ts
         return (*_lag_coefficients(params.T_u, Ts), *_lag_coefficients(params.T_r, Ts),
@@ -212,6 +218,11 @@ class OtterThrusters(Thruster):
     kernels = {"init": at_rest, "step": otter_thruster_step}
 
     @classmethod
+    def force_limits(cls, params: OtterThrusterParams) -> tuple[float, float]:
+        """Both propellers full ahead; one full ahead and one full astern."""
+        return 2.0 * params.thrust_max, params.l * (params.thrust_max + params.thrust_min)
+
+    @classmethod
     def kernel_params(cls, params: OtterThrusterParams, scenario: Any) -> tuple:
         a, m = _lag_coefficients(params.T_n, scenario.simulation.Ts)
         return (params.k_pos, params.k_neg, params.l, a, m, params.n_min, params.n_max)
@@ -225,8 +236,9 @@ class CyberShip2ThrusterParams(Params):
     propeller speed limit, and the choices this model makes (``u_ref``, ``T_n``,
     ``bow_thruster``, ``n_min``).
 
-    Propeller speeds are in rev/s (TUD_RL: "revolutions per second", 2000 rpm = 33.3 rev/s;
-    colav-simulator's limit 33 and ``2 T_|n|n+ 33² = 7.95 N`` match its 8 N surge force limit).
+    Propeller speeds are in rev/s (colav-simulator's limit 33 and ``2 T_|n|n+ 33² = 7.95 N``
+    match its 8 N surge force limit; TUD_RL's environment sets ``n = 2000/60 · Δt``, 16.7 at
+    its Δt = 0.5 s: docs/models.md).
     The rudders behind the propellers are not modelled: their lift ``(L_δ δ − L_δδ |δ|δ)
     u_rud|u_rud|`` depends on the surge speed through ``u_rud``, which the thrusters are not
     told, and makes a sway force as large as the moment over 0.549 m, against the tracking laws'
@@ -377,6 +389,12 @@ class CyberShip2Thrusters(Thruster):
     state_names = ("n_port", "n_stbd", "n_bow")
     signal_names = ("applied_u", "applied_v", "applied_r")
     kernels = {"init": three_at_rest, "step": cybership2_thruster_step}
+
+    @classmethod
+    def force_limits(cls, params: CyberShip2ThrusterParams) -> tuple[float, float]:
+        """Both main propellers full ahead; one full ahead and one full astern (the bow
+        thruster's share aside)."""
+        return 2.0 * params.thrust_max, params.l_y * (params.thrust_max - params.thrust_min)
 
     @classmethod
     def kernel_params(cls, params: CyberShip2ThrusterParams, scenario: Any) -> tuple:

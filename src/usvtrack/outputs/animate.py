@@ -23,23 +23,15 @@ from matplotlib import animation  # noqa: E402
 from ..config import load_config  # noqa: E402
 from ..control.funnel import b1 as b1_of_t  # noqa: E402
 from ..core.params import ConfigError  # noqa: E402
+from ..sim.result import read_record as _read_record  # noqa: E402
 
 __all__ = ["animate", "read_record", "hull"]
 
 
 def read_record(run_dir: str | Path) -> dict[str, np.ndarray]:
     """The recorded signals of a run directory (``timeseries.parquet`` or ``.csv``)."""
-    d = Path(run_dir)
-    import pandas as pd
-
-    if (d / "timeseries.parquet").exists():
-        df = pd.read_parquet(d / "timeseries.parquet")
-    elif (d / "timeseries.csv").exists():
-        df = pd.read_csv(d / "timeseries.csv")
-    else:
-        raise ConfigError("RUN_DIR", str(d), "holds no timeseries.parquet or timeseries.csv "
-                          "(a directory written by 'usvtrack run')")
-    return {c: df[c].to_numpy() for c in df.columns}
+    names, data = _read_record(Path(run_dir))
+    return {c: data[:, i] for i, c in enumerate(names)}
 
 
 def hull(x: float, y: float, psi: float, length: float) -> np.ndarray:
@@ -108,11 +100,11 @@ def _animate(cfg, rec, status, idx, n_frames, L, fs, span, fps, width, height, d
     label = ax.set_title("")
     q_u = rec.get("Q_tau_u", np.zeros_like(t))
     q_r = rec.get("Q_tau_r", np.zeros_like(t))
-    scale = (max(np.abs(q_u).max(), 1e-12), max(np.abs(q_r).max(), 1e-12))
+    scale, what = bar_scales(cfg, t, q_u, q_r, idx)
     rects = bars.bar([0, 1], [0, 0], color=["tab:blue", "tab:orange"])
     bars.set_ylim(-1.05, 1.05)
     bars.set_xticks([0, 1], ["u", "r"])
-    bars.set_title("Q(tau) / max", fontsize=0.85 * fs)
+    bars.set_title(f"Q(tau) / {what}", fontsize=0.85 * fs)
     b1 = b1_of_t(t, cfg.performance)
 
     def draw(frame: int):
@@ -122,8 +114,8 @@ def _animate(cfg, rec, status, idx, n_frames, L, fs, span, fps, width, height, d
         target.set_xy(hull(rec["x_d"][i], rec["y_d"][i], rec["psi_d"][i], L))
         bound.center = (rec["x_d"][i], rec["y_d"][i])
         bound.set_radius(float(b1[i]))
-        rects[0].set_height(q_u[i] / scale[0])
-        rects[1].set_height(q_r[i] / scale[1])
+        rects[0].set_height(q_u[i] / scale[0][frame])
+        rects[1].set_height(q_r[i] / scale[1][frame])
         label.set_text(f"t = {t[i]:.1f} s   status: {status}")
         return trail, vessel, target, bound, *rects, label
 
@@ -140,6 +132,29 @@ def _animate(cfg, rec, status, idx, n_frames, L, fs, span, fps, width, height, d
         tmp.unlink(missing_ok=True)
         plt.close(fig)
     return out
+
+
+#: the trailing window [s] the command bars are scaled over when the commands have no limit
+BAR_WINDOW = 10.0
+
+
+def bar_scales(cfg, t: np.ndarray, q_u: np.ndarray, q_r: np.ndarray,
+               idx: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], str]:
+    """What the command bars of each frame (rows ``idx``) divide by, per channel, and its name:
+    the channel's limit where the scenario has one (:meth:`usvtrack.Scenario.command_limits`),
+    else the largest ``|Q(τ)|`` over the trailing :data:`BAR_WINDOW` seconds — never the whole
+    run's maximum, which the first transient sets and which leaves the bars empty after it."""
+    start = np.searchsorted(t, t[idx] - BAR_WINDOW)
+    out, whats = [], set()
+    for q, lim in zip((np.abs(q_u), np.abs(q_r)), cfg.command_limits(), strict=True):
+        if lim is not None:
+            out.append(np.full(idx.size, lim))
+            whats.add("limit")
+        else:
+            out.append(np.array([max(q[a:b + 1].max(), 1e-12)
+                                 for a, b in zip(start, idx, strict=True)]))
+            whats.add(f"max of the last {BAR_WINDOW:g} s")
+    return (out[0], out[1]), " | ".join(sorted(whats))
 
 
 def print_progress(i: int, n: int, stream=sys.stderr) -> None:

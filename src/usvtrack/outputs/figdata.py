@@ -216,6 +216,16 @@ class RunView:
     zooms: Mapping[str, Zoom] = field(default_factory=dict)
     target: bool = True
     bound: Trace | None = None
+    #: the vessel model's units by quantity (:meth:`usvtrack.Vessel.unit`), for the labels
+    units: Mapping[str, str] = field(default_factory=lambda: dict(SI_UNITS))
+    #: one sentence on the model's units (empty for SI), for a caption
+    units_note: str = ""
+    #: R_e stayed below b1 at every sample (the summary's ``bound_kept``)
+    bound_kept: bool = True
+
+    def unit(self, quantity: str) -> str:
+        """The unit of ``quantity`` in this run's vessel model."""
+        return self.units.get(quantity, SI_UNITS.get(quantity, "-"))
 
     @property
     def ok(self) -> bool:
@@ -225,7 +235,9 @@ class RunView:
     def label(self) -> str:
         """Legend label: the run's name, and how and when it ended if it failed."""
         name = self.name
-        return name if self.ok else f"{name} ({self.status} at {self.t_end:.1f} s)"
+        if self.ok:
+            return name if self.bound_kept else f"{name} (ok, bound not kept)"
+        return f"{name} ({self.status} at {self.t_end:.1f} s)"
 
     def __contains__(self, name: str) -> bool:
         return name in self.names
@@ -262,8 +274,11 @@ PANELS = {
                           ("fig6_D_hat", "D1_hat", "D2_hat"),
                           ("fig7_beta_hat", "beta1_hat", "beta2_hat"))},
 }
-#: the quantized channels of Figure 8: (command, sent value, label)
-CHANNELS = (("tau_u", "Q_tau_u", "tau_u [-]"), ("tau_r", "Q_tau_r", "tau_r [-]"))
+#: the quantized channels of Figure 8: (command, sent value, the quantity)
+CHANNELS = (("tau_u", "Q_tau_u", "force"), ("tau_r", "Q_tau_r", "moment"))
+#: the SI unit of each quantity a figure labels (a vessel model may say otherwise)
+SI_UNITS = {"length": "m", "speed": "m/s", "time": "s", "rate": "rad/s", "force": "N",
+            "moment": "N m", "angle": "deg"}
 
 #: file stem -> the signals the figure needs; a figure whose signals a run does not record (a
 #: controller without λ̂ has no Figure 5) is skipped, not faked
@@ -323,7 +338,10 @@ def view(result, stems: Sequence[str] | None = None, *, overlay_rows: int | None
         {raw: _zoom(result, raw, q, px) for raw, q, _u in CHANNELS}
         if "fig8_forces" in stems else {},
         target=cfg.component_name("reference") == "target",
-        bound=_bound(cfg, horizon) if "R_e" in traces else None)
+        bound=_bound(cfg, horizon) if "R_e" in traces else None,
+        units={q: cfg.component("vessel").unit(q) for q in SI_UNITS},
+        units_note=cfg.component("vessel").units_note(),
+        bound_kept=bool(result.summary.get("bound_kept", True)))
 
 
 def _bound(cfg, horizon: float | None) -> Trace:

@@ -74,6 +74,16 @@ _DEFAULT_STYLE = {"font.family": "sans-serif", "font.size": 10, "axes.titlesize"
 plt.rcParams.update(_DEFAULT_STYLE)
 
 _COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+#: line styles of overlaid runs, with the colours: a curve drawn over another leaves gaps
+_STYLES = ("-", "--", ":", "-.", (0, (3, 1)), (0, (8, 3)))
+
+
+def _style(i: int) -> dict[str, Any]:
+    """Colour, line style, width and draw order of the ``i``-th overlaid run: the first is
+    drawn widest and lowest, each later one narrower, dashed and on top, so that curves that
+    coincide (paper-I under paper-III) stay visible."""
+    return {"color": _COLORS[i % len(_COLORS)], "ls": _STYLES[i % len(_STYLES)],
+            "lw": max(0.8, 2.2 - 0.4 * i), "zorder": 2 + i}
 
 #: the file format of every figure written, and the scale of the figure sizes
 _OPTIONS = {"format": "png", "style": "default", "scale": 1.0}
@@ -166,44 +176,46 @@ def _draw_trajectory(axes: list, views: list[RunView]) -> None:
     ax = axes[0]
     longest = max(views, key=lambda v: v.t_last)
     for i, v in enumerate(views):
-        c = _COLORS[i % len(_COLORS)]
+        st = _style(i)
+        c = st["color"]
         p = v.path
-        ax.plot(p["x"], p["y"], color=c, label=v.label)
+        ax.plot(p["x"], p["y"], label=v.label, **st)
         ax.plot(p["x"][:1], p["y"][:1], "o", color=c, ms=5)
         if not v.ok and v.rows:
             ax.plot(p["x_end"], p["y_end"], "x", color=c, ms=8, mew=2)
     target = longest.target
     ax.plot(longest.path["x_d"], longest.path["y_d"], color="k", ls=(0, (4, 3)), lw=1.4,
             label="virtual target" if target else "reference", zorder=5)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    ax.set_xlabel(f"x [{longest.unit('length')}]")
+    ax.set_ylabel(f"y [{longest.unit('length')}]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title("Trajectories in the x-y plane (o start, x end of a failed run)")
     ax.legend(loc="best")
 
 
 def _draw_position_errors(axes: list, views: list[RunView]) -> None:
-    """Figure 3: ``R_e`` against the prescribed bound ``±b1(t)`` (linear and log scale), and
-    ``ψ_e`` where the controller records it."""
+    """Figure 3: ``R_e`` — a distance, ``≥ 0`` — under the prescribed bound ``b1(t)`` (one
+    upper curve; linear and log scale), and ``ψ_e`` where the controller records it."""
     a1, a2 = axes[0], axes[1]
     a3 = axes[2] if len(axes) > 2 else None
     tt, b = views[0].bound.t, views[0].bound.y  # over the longest horizon of the views
-    a1.plot(tt, b, "k--", lw=1.2, label="±b1(t)")
-    a1.plot(tt, -b, "k--", lw=1.2)
-    a2.semilogy(tt, b, "k--", lw=1.2, label="b1(t)")
+    a1.plot(tt, b, color="k", ls="--", lw=1.2, label="b1(t), the bound on R_e", zorder=20)
+    a2.semilogy(tt, b, color="k", ls="--", lw=1.2, label="b1(t)", zorder=20)
     for i, v in enumerate(views):
-        c = _COLORS[i % len(_COLORS)]
+        st = _style(i)
         tr = v.traces["R_e"]
-        _plot(a1, tr, color=c, label=v.label)
-        a2.semilogy(tr.t, np.maximum(tr.y, 1e-9), color=c)
+        _plot(a1, tr, label=v.label, **st)
+        a2.semilogy(tr.t, np.maximum(tr.y, 1e-9), **st)
         if a3 is not None:
-            _plot(a3, v.traces["psi_e"], color=c)
+            _plot(a3, v.traces["psi_e"], **st)
         for ax in axes:
-            _mark_end(ax, v, c)
-    a1.set_ylabel("R_e [m]")
-    a1.set_title("Position error against the prescribed bound")
+            _mark_end(ax, v, st["color"])
+    a1.set_ylim(bottom=0.0)
+    length = views[0].unit("length")
+    a1.set_ylabel(f"R_e [{length}]")
+    a1.set_title("Position error under the prescribed bound")
     a1.legend(loc="upper right")
-    a2.set_ylabel("R_e [m] (log)")
+    a2.set_ylabel(f"R_e [{length}] (log)")
     a2.set_ylim(bottom=1e-6)
     if a3 is not None:
         a3.set_ylabel("psi_e [rad]")
@@ -232,9 +244,9 @@ def _draw_two_panel(axes: list, views: list[RunView], stem: str) -> None:
     clipped = False
     for ax, (name, ylabel) in zip(axes, (top, bottom), strict=True):
         for i, v in enumerate(views):
-            c = _COLORS[i % len(_COLORS)]
-            _plot(ax, v.traces[name], color=c, label=v.label)
-            _mark_end(ax, v, c)
+            st = _style(i)
+            _plot(ax, v.traces[name], label=v.label, **st)
+            _mark_end(ax, v, st["color"])
         ax.set_ylabel(ylabel)
         ax.legend(loc="upper right")
         clipped |= _robust_ylim(ax, [v.traces[name] for v in views])
@@ -245,7 +257,8 @@ def _draw_two_panel(axes: list, views: list[RunView], stem: str) -> None:
 def _draw_forces(axes: list, views: list[RunView]) -> None:
     """Figure 8: quantized and unquantized force and moment, with a zoom where steps show."""
     v = views[0]
-    for row, (raw, _q, unit) in enumerate(_CHANNELS):
+    for row, (raw, _q, quantity) in enumerate(_CHANNELS):
+        unit = f"{raw} [{v.unit(quantity)}]"
         ax, az = axes[2 * row], axes[2 * row + 1]
         z = v.zooms[raw]
         z0, z1 = z.window
@@ -664,8 +677,14 @@ def plot_study_scatter(df, metric: str, fields: Sequence[str], unit: str = "",
     return fig
 
 
-_UNITS = {"R_e": "m", "psi_e": "rad", "u_e": "m/s", "r_e": "rad/s", "Q_tau_u": "-",
-          "Q_tau_r": "-", "lambda1_hat": "-", "lambda2_hat": "-"}
+#: the quantity of each signal an overlay may show (its unit: the vessel model's), or its unit
+_UNITS = {"R_e": "length", "u_e": "speed", "r_e": "rate", "Q_tau_u": "force",
+          "Q_tau_r": "moment", "psi_e": "rad", "lambda1_hat": "-", "lambda2_hat": "-"}
+
+
+def _unit(v: RunView, name: str) -> str:
+    q = _UNITS.get(name, "-")
+    return v.unit(q) if q in figdata.SI_UNITS else q
 
 
 def plot_overlay(results: Sequence[Result], name: str):
@@ -674,17 +693,17 @@ def plot_overlay(results: Sequence[Result], name: str):
     fig, axes = _new(_OVERLAY)
     ax = axes[0]
     for i, v in enumerate(views):
-        c = _COLORS[i % len(_COLORS)]
-        _plot(ax, v.traces[name], color=c, label=v.label)
-        _mark_end(ax, v, c)
+        st = _style(i)
+        _plot(ax, v.traces[name], label=v.label, **st)
+        _mark_end(ax, v, st["color"])
     if name == "R_e" and views:
         bound = views[0].bound  # over the longest horizon of the views
-        ax.plot(bound.t, bound.y, "k--", lw=1.2, label="b1(t)")
+        ax.plot(bound.t, bound.y, color="k", ls="--", lw=1.2, label="b1(t)", zorder=20)
         ax.set_yscale("log")
     else:
         _robust_ylim(ax, [v.traces[name] for v in views])
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"{name} [{_UNITS.get(name, '-')}]")
+    ax.set_ylabel(f"{name} [{_unit(views[0], name) if views else '-'}]")
     ax.legend(loc="best", fontsize=8)
     return fig
 

@@ -155,6 +155,23 @@ class Result:
             self.write(tmp, every=every, format=format)
         return Path(out)
 
+    @classmethod
+    def load(cls, run_dir: str | Path) -> Result:
+        """A run written by :meth:`save` (``usvtrack run --out DIR``), read back: its
+        ``config.toml``, ``summary.json`` and record (``timeseries.parquet`` or ``.csv``, as
+        thinned as it was written). Nothing is simulated."""
+        from ..config import load_config
+
+        d = Path(run_dir)
+        missing = [f for f in ("config.toml", "summary.json") if not (d / f).is_file()]
+        if not d.is_dir() or missing:
+            raise ConfigError("RUN_DIR", str(d), "must be a directory written by 'usvtrack run' "
+                              f"(no {', '.join(missing) or 'such directory'})")
+        names, data = read_record(d)
+        summary = json.loads((d / "summary.json").read_text(encoding="utf-8"))
+        return cls(load_config(d / "config.toml"), data, names, summary["status"],
+                   summary["message"], summary)
+
     def write(self, out: Path, *, every: int = 1, format: str = "parquet") -> None:
         """Write the files of :meth:`save` into an existing directory ``out``."""
         from ..config import dumps
@@ -326,6 +343,21 @@ def _table(names: tuple[str, ...], data: np.ndarray):
     cols = [np.ascontiguousarray(data[:, i], dtype=np.float64) for i in range(len(names))]
     return pa.table([pa.Array.from_buffers(pa.float64(), c.size, [None, pa.py_buffer(c)])
                      for c in cols], names=list(names))
+
+
+def read_record(run_dir: Path) -> tuple[tuple[str, ...], np.ndarray]:
+    """The column names and rows of a run directory's record (``timeseries.parquet`` or
+    ``timeseries.csv``, ``t`` first)."""
+    import pandas as pd
+
+    if (run_dir / "timeseries.parquet").exists():
+        df = pd.read_parquet(run_dir / "timeseries.parquet")
+    elif (run_dir / "timeseries.csv").exists():
+        df = pd.read_csv(run_dir / "timeseries.csv")
+    else:
+        raise ConfigError("RUN_DIR", str(run_dir), "holds no timeseries.parquet or "
+                          "timeseries.csv (a directory written by 'usvtrack run')")
+    return tuple(df.columns), df.to_numpy(dtype=np.float64)
 
 
 def write_parquet(path: Path, names: tuple[str, ...], data: np.ndarray) -> None:

@@ -37,6 +37,7 @@ import contextlib
 import math
 import os
 import shutil
+import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -276,13 +277,18 @@ def run_benchmark(suite: Suite | str, out: str | Path, *, workers: int | None = 
     _check_manifest(out, suite, overwrite)
     out.mkdir(parents=True, exist_ok=True)
     (out / _MANIFEST).write_text(suite.text, encoding="utf-8")
-    for sc, study in studies:
+    for i, (sc, study) in enumerate(studies):
+        if progress:  # a line per scenario, its study's progress under it
+            print(f"benchmark {suite.name}: scenario {i + 1}/{len(studies)} {sc.name}, "
+                  f"{study.n_cases} runs", file=sys.stderr, flush=True)
         _warm_up(study)
         run_study(study, out / "studies" / sc.name, workers=workers, dask=dask,
                   dask_timeout=dask_timeout, progress=progress)
     rows = leaderboard_rows(suite, out)
     _write_leaderboard(suite, rows, out)
     if figures:
+        if progress:
+            print(f"benchmark {suite.name}: the overlay figures", file=sys.stderr, flush=True)
         _write_figures(suite, studies, out, workers if dask is None else None)
     return rows
 

@@ -20,6 +20,7 @@ ones are ranked by their error integral normalised by the initial distance and t
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -86,7 +87,10 @@ def run_tuning(controller: str, suite: Suite | str, out: str | Path, *, candidat
         raise ConfigError("--out", str(out), "must be a directory (a file of that name exists)")
     scores = [0.0] * candidates
     defaults = 0.0
-    for sc, study in studies:
+    for i, (sc, study) in enumerate(studies):
+        if progress:  # a line per training scenario, its study's progress under it
+            print(f"tune {controller}: training scenario {i + 1}/{len(studies)} {sc.name}, "
+                  f"{study.n_cases} candidates", file=sys.stderr, flush=True)
         run_study(study, out / "studies" / sc.name, workers=workers, dask=dask,
                   dask_timeout=dask_timeout, progress=progress)
         with open_store(out / "studies" / sc.name) as store:
