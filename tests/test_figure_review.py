@@ -136,3 +136,21 @@ def test_a_run_that_ended_ok_outside_the_bound_says_so_in_the_legend():
     assert [ln.get_label() for ln in _run_lines(fig.axes[0])] == [
         f"{s.name} (ok, bound not kept)"]
     plots.plt.close(fig)
+
+
+def test_a_turning_circle_marks_its_numbers_and_shows_the_settling():
+    from usvtrack.studies.manoeuvre import manoeuvre_figure, scenario, turning_numbers
+
+    res = usvtrack.simulate(scenario("otter", "turning-circle"))
+    nums = turning_numbers(res)
+    fig = manoeuvre_figure(res, "turning-circle")
+    track, rates = fig.axes[0], fig.axes[1]
+    marks = [ln for ln in track.get_lines() if ln.get_marker() == "o"]
+    # the 180° mark sits at the tactical diameter's transfer
+    assert len(marks) == 2 and marks[1].get_xdata()[0] == pytest.approx(
+        nums["tactical_diameter"], rel=1e-9)
+    assert track.get_xlabel() == "y (transfer) [m]"
+    psi = res["psi"] - res["psi"][0]
+    t_turn = res.t[np.flatnonzero(np.abs(psi) >= 2 * np.pi)[0]]
+    assert rates.get_xlim() == pytest.approx((0.0, t_turn)) and t_turn < res.t[-1] / 10
+    plots.plt.close(fig)

@@ -168,21 +168,58 @@ def manoeuvre(model: str, kind: str, out: str | Path, *, speed: float | None = N
 def _figures(res, kind: str, out: Path) -> None:
     import matplotlib.pyplot as plt
 
-    from ..outputs.plots import _fs, ext
+    from ..outputs.plots import ext
 
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=_fs(10.0, 4.2))
-    a1.plot(res["y"], res["x"], color="tab:blue")
-    a1.set_xlabel("y (transfer) [m]")
-    a1.set_ylabel("x (advance) [m]")
-    a1.set_aspect("equal", adjustable="datalim")
-    a1.set_title(f"{res.config.name}: track")
-    a2.plot(res.t, np.degrees(res["psi"] - res["psi"][0]), color="tab:blue", label="heading")
-    if kind == "zigzag":
-        a2.plot(res.t, 10.0 * res["zigzag_sign"], color="tab:orange", lw=0.8,
-                label="moment sign x 10")
-    a2.set_xlabel("t [s]")
-    a2.set_ylabel("heading change [deg]")
-    a2.legend(loc="best")
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.13, top=0.9, wspace=0.3)
+    fig = manoeuvre_figure(res, kind)
     fig.savefig(out / f"manoeuvre.{ext()}")
     plt.close(fig)
+
+
+def manoeuvre_figure(res, kind: str):
+    """The track (the turning circle's advance at 90° and its tactical diameter at 180°
+    marked) and, for a turning circle, the yaw rate and speed settling to the steady turn; for
+    a zig-zag, the heading against the moment's sign. Units: the vessel model's."""
+    import matplotlib.pyplot as plt
+
+    from ..outputs.plots import _fs
+
+    vessel = res.config.component("vessel")
+    m, speed = vessel.unit("length"), vessel.unit("speed")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=_fs(10.0, 4.2))
+    x, y = res["x"] - res["x"][0], res["y"] - res["y"][0]
+    a1.plot(y, x, color="tab:blue")
+    if kind == "turning-circle":
+        psi = res["psi"] - res["psi"][0]
+        for angle, what in ((math.pi / 2, "90°: advance, transfer"), (math.pi, "180°: tactical")):
+            at = _at(psi, angle, x, y)
+            if at is not None:
+                a1.plot(at[1], at[0], "o", color="tab:red", ms=5)
+                a1.annotate(what, (at[1], at[0]), textcoords="offset points", xytext=(6, 4),
+                            fontsize=8)
+    a1.set_xlabel(f"y (transfer) [{m}]")
+    a1.set_ylabel(f"x (advance) [{m}]")
+    a1.set_aspect("equal", adjustable="datalim")
+    a1.set_title(f"{res.config.name}: track")
+    if kind == "zigzag":
+        a2.plot(res.t, np.degrees(res["psi"] - res["psi"][0]), color="tab:blue",
+                label="heading change")
+        a2.plot(res.t, 10.0 * res["zigzag_sign"], color="tab:orange", lw=0.8,
+                label="moment sign x 10")
+        a2.set_ylabel("heading change [deg]")
+        a2.legend(loc="best")
+    else:
+        a2.plot(res.t, np.degrees(res["r"]), color="tab:blue", label="yaw rate")
+        a2.set_ylabel(f"yaw rate [deg/{vessel.unit('time')}]")
+        b2 = a2.twinx()
+        b2.plot(res.t, np.hypot(res["u"], res["v"]), color="tab:green", ls="--", label="speed")
+        b2.set_ylabel(f"speed [{speed}]")
+        b2.grid(False)
+        lines = a2.get_lines() + b2.get_lines()
+        a2.legend(lines, [ln.get_label() for ln in lines], loc="center right")
+        turn = np.flatnonzero(np.abs(res["psi"] - res["psi"][0]) >= 2 * math.pi)
+        if turn.size:  # the first full turn: the settling, not the hundreds of steady turns
+            a2.set_xlim(0.0, float(res.t[turn[0]]))
+        a2.set_title("settling to the steady turn (first full turn)", fontsize=9)
+    a2.set_xlabel(f"t [{vessel.unit('time')}]")
+    fig.subplots_adjust(left=0.08, right=0.92, bottom=0.13, top=0.9, wspace=0.35)
+    return fig
