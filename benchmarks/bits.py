@@ -10,6 +10,10 @@ Hashes are of this machine's floating point: compare files made on one machine.
 ``bits_ea53be2.json`` holds the hashes of commit ea53be2 (before the refactoring of the issue
 "One sample, one slot table, checked contracts"), made on the 2-core x86_64 VM of that
 session; every commit of the refactoring checked identical against it there.
+``bits_saturated.json`` holds them after the status rename (a bound lost under saturation ends
+``saturated``, not ``infeasible``): its 56 records are ea53be2's, and of its summaries the four
+runs that end so differ from ea53be2's in ``status`` and ``message`` only (checked against the
+full summaries of e379fad); check later changes against it.
 """
 
 from __future__ import annotations

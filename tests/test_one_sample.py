@@ -4,7 +4,7 @@ Python one sample at a time (:class:`~usvtrack.sim.machine.LoopMachine` holding 
 :class:`~usvtrack.sim.machine.ControllerMachine` decides, the path of the Gymnasium environment
 and of a Python-level controller) gives the same status, samples, record and accounts, to the
 bit. The cases end in each way a run can end: the horizon, the bound (pp_violated), the bound
-with the forces saturated (infeasible), a blow-up (diverged)."""
+with the forces saturated (saturated), a blow-up (diverged)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def _cases() -> dict[str, usvtrack.Scenario]:
         "horizon": short(usvtrack.paper_scenario("I"), 3.0),
         "horizon-robust-log": short(usvtrack.paper_scenario("III", "log", "robust"), 2.0),
         "pp_violated": usvtrack.load_config(ROOT / "examples" / "failure-orbit.toml"),
-        "infeasible": short(limited, 30.0),
+        "saturated": short(limited, 30.0),
         "diverged": usvtrack.paper_scenario("II", quantizer="none"),
         "world": short(usvtrack.load_config("otter-waypoints-gauss-markov"), 3.0),
         "horizon-gnss": short(usvtrack.paper_scenario("I", quantizer="none"), 3.0).set_all([

@@ -10,7 +10,8 @@ from __future__ import annotations
 from enum import IntEnum
 
 __all__ = ["Status", "Detail", "OK", "PP_VIOLATED", "SINGULAR", "DIVERGED", "ERROR",
-           "INFEASIBLE", "D_NONE", "D_RN", "D_JUMP", "JUMP_RN", "JUMP_SPEED_FACTOR",
+           "SATURATED", "INFEASIBLE", "LEGACY_LABELS", "status_label", "D_NONE", "D_RN",
+           "D_JUMP", "JUMP_RN", "JUMP_SPEED_FACTOR",
            "D_TAU", "D_STATE", "D_BOUND", "D_EST", "D_COMMAND", "D_SATURATED", "D_COMPONENT",
            "SAT_WINDOW", "RN_NEAR"]
 
@@ -23,12 +24,22 @@ class Status(IntEnum):
     SINGULAR = 2
     DIVERGED = 3
     ERROR = 4
-    INFEASIBLE = 5
+    #: the bound lost with the forces at their limits (earlier versions called it
+    #: ``infeasible``; the code is the same)
+    SATURATED = 5
+    #: proven: no admissible input keeps the bound (a certificate says so); a verdict of the
+    #: feasibility oracle, never of a run, which cannot prove it
+    INFEASIBLE = 6
 
     @property
     def label(self) -> str:
         """The status as written in summaries (``ok``, ``pp_violated`` …)."""
         return self.name.lower()
+
+    @classmethod
+    def of_label(cls, label: str) -> Status:
+        """The status a stored label names, older labels included (:data:`LEGACY_LABELS`)."""
+        return cls[status_label(label).upper()]
 
     @property
     def message(self) -> str:
@@ -44,11 +55,24 @@ _STATUS_MESSAGES = {
                      "divergence bound",
     Status.ERROR: "a study's case raised an error before or while running (its message "
                   "records it); no run status exists",
-    Status.INFEASIBLE: "the bound was lost with the forces at their limits: the actuator or "
-                       "thrusters had been limiting them for SAT_WINDOW s when R_e reached the "
-                       "bound, or the command ran away near it (the limits may be what made the "
-                       "bound infeasible; a law that runs away reaches them too)",
+    Status.SATURATED: "the bound was lost with the forces at their limits: the actuator or "
+                      "thrusters had been limiting them for SAT_WINDOW s when R_e reached the "
+                      "bound, or the command ran away near it (whether any admissible input "
+                      "could have kept it is not known from a run: a law that runs away "
+                      "reaches the limits too)",
+    Status.INFEASIBLE: "proven: no input inside the limits keeps the bound (a certificate "
+                       "says why)",
 }
+
+#: labels of earlier versions, as stored in their summaries and study stores, and what they
+#: are now: an earlier run's ``infeasible`` was a bound lost under saturation, never a proof
+LEGACY_LABELS = {"infeasible": "saturated"}
+
+
+def status_label(label: str) -> str:
+    """A run's status label as this version names it (an older store's or summary's label
+    read through :data:`LEGACY_LABELS`)."""
+    return LEGACY_LABELS.get(label, label)
 
 
 class Detail(IntEnum):
@@ -84,7 +108,7 @@ _DETAIL_MESSAGES = {
                       "had been at their limits for SAT_WINDOW s",
 }
 
-OK, PP_VIOLATED, SINGULAR, DIVERGED, ERROR, INFEASIBLE = (int(s) for s in Status)
+OK, PP_VIOLATED, SINGULAR, DIVERGED, ERROR, SATURATED, INFEASIBLE = (int(s) for s in Status)
 (D_NONE, D_RN, D_TAU, D_STATE, D_BOUND, D_EST, D_JUMP, D_COMMAND,
  D_SATURATED) = (int(d) for d in Detail)
 #: a failure at the bound is ``infeasible`` when the forces had been limited for this long

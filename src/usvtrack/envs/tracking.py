@@ -6,7 +6,8 @@ takes the controller's place. One :meth:`TrackingEnv.step` holds the agent's com
 ``usvtrack/sim/loop.py``: the sample of :func:`usvtrack.simulate` — its verdicts, actuator,
 quantizers, link, thrusters and RK4 step — with the agent in the controller's place), so no
 Python runs per sample or per RK4 stage, and an episode ends with the status a run of the same
-commands would (``pp_violated``, ``infeasible`` with the forces at their limits, ``diverged``).
+commands would (``pp_violated``, ``saturated``: the bound lost with the forces at their limits,
+``diverged``).
 
 Action: ``(τ_u, τ_r)`` scaled to ``[−1, 1]`` by ``tau_u_max``, ``tau_r_max`` (choose powers of two
 and the scaling is exact). Observation (:data:`OBSERVATION_NAMES`): the position error in the

@@ -590,7 +590,7 @@ def save_overview(results: Sequence[Result], out: str | Path, prefix: str = "") 
 # studies (consume the cases table of a sweep store)
 # ----------------------------------------------------------------------------------------------
 #: colours of run statuses in study figures (ok first)
-STATUS_COLORS = {"ok": "tab:blue", "pp_violated": "tab:orange", "infeasible": "tab:brown",
+STATUS_COLORS = {"ok": "tab:blue", "pp_violated": "tab:orange", "saturated": "tab:brown",
                  "singular": "tab:purple",
                  "diverged": "tab:red", "error": "black"}
 

@@ -58,13 +58,13 @@ from usvtrack.core.status import (
     D_STATE,
     D_TAU,
     DIVERGED,
-    INFEASIBLE,
     JUMP_RN,
     JUMP_SPEED_FACTOR,
     OK,
     PP_VIOLATED,
     RN_NEAR,
     SAT_WINDOW,
+    SATURATED,
 )
 from usvtrack.core.trig import rotate
 from usvtrack.models.actuator import saturation_step
@@ -341,7 +341,7 @@ def _flush(chat, i, done):
 def _verdict(track, st, det, eta_nu, ref, R_n_prev, streak, sat_need, stop_at_bound):
     """The verdict on the state at a sample, given the controller's ``(st, det)``: the bound
     reached (R_n of (16) ≥ 1, for a law that enforces it) ends the run, as a blow-up
-    (``D_JUMP``) or, with the forces at their limits for ``sat_need`` samples, as infeasible
+    (``D_JUMP``) or, with the forces at their limits for ``sat_need`` samples, as saturated
     (``D_SATURATED``)."""
     R_n = track[2] / track[3]  # (16)
     if st == OK and stop_at_bound and not R_n < 1.0:
@@ -351,7 +351,7 @@ def _verdict(track, st, det, eta_nu, ref, R_n_prev, streak, sat_need, stop_at_bo
         st = DIVERGED  # the crossing is the consequence of a blow-up
         det = D_JUMP
     elif st == PP_VIOLATED and streak >= sat_need:
-        st = INFEASIBLE  # the bound lost with the forces at their limits
+        st = SATURATED  # the bound lost with the forces at their limits
         det = D_SATURATED
     return st, det
 
@@ -381,10 +381,10 @@ def _judge(k, N, track, st, det, tau_u, tau_r, eta_nu, ref, judged, streak, sat_
 @kernel
 def _limit_verdict(tu, tr, bound, streak, sat_need, R_n):
     """The command after the actuator's limits: beyond ``bound`` it ends the run, as
-    infeasible if it ran away near the bound with the forces saturated."""
+    saturated if it ran away near the bound with the forces at their limits."""
     if abs(tu) > bound or abs(tr) > bound:
         if streak >= sat_need and R_n >= RN_NEAR:
-            return INFEASIBLE, D_SATURATED
+            return SATURATED, D_SATURATED
         return DIVERGED, D_COMMAND
     return OK, D_NONE
 

@@ -24,6 +24,7 @@ from ..core.status import (
     OK,
     Detail,
     Status,
+    status_label,
 )
 from .layout import (
     I_APPLIED_R,
@@ -72,7 +73,7 @@ class Result:
     t : ndarray
         Sample times of the recorded rows.
     status : str
-        ``"ok"``, ``"pp_violated"``, ``"infeasible"``, ``"singular"`` or ``"diverged"``.
+        ``"ok"``, ``"pp_violated"``, ``"saturated"``, ``"singular"`` or ``"diverged"``.
     message : str
         One-paragraph diagnosis (where and why a failed run stopped).
     summary : dict
@@ -169,6 +170,7 @@ class Result:
                               f"(no {', '.join(missing) or 'such directory'})")
         names, data = read_record(d)
         summary = json.loads((d / "summary.json").read_text(encoding="utf-8"))
+        summary["status"] = status_label(summary["status"])  # an older run's label, read now
         return cls(load_config(d / "config.toml"), data, names, summary["status"],
                    summary["message"], summary)
 
@@ -402,15 +404,17 @@ def _failure(status: str, detail: int, t_end: float, sig: dict[str, float],
                        for k in _FAILURE_VALUES if k in sig}}
 
 
-def _infeasible(at: str, sig: dict[str, float], info: np.ndarray, config: Any) -> str:
-    """The diagnosis of an infeasible bound: what was asked, what the limits gave."""
+def _lost_saturated(at: str, sig: dict[str, float], info: np.ndarray, config: Any) -> str:
+    """The diagnosis of a bound lost under saturation: what was asked, what the limits
+    gave."""
     held = info[I_SAT_STREAK] * config.simulation.Ts
-    return (f"infeasible {at}: R_e = {sig['R_e']:.4g} m had come to R_n = {sig['R_n']:.4g} of "
+    return (f"saturated {at}: R_e = {sig['R_e']:.4g} m had come to R_n = {sig['R_n']:.4g} of "
             f"b1 = {sig['b1']:.4g} m while the forces had been at their limits for the last "
             f"{held:.4g} s: the law last asked for tau_u = {info[I_CMD_U]:.4g}, tau_r = "
             f"{info[I_CMD_R]:.4g} and the limits gave {info[I_APPLIED_U]:.4g} and "
-            f"{info[I_APPLIED_R]:.4g}: the bound was lost with the forces at their limits (the "
-            "limits may be what made it infeasible; a run-away law reaches them too)")
+            f"{info[I_APPLIED_R]:.4g}: the bound was lost with the forces at their limits "
+            "(whether any input inside them could have kept it, a run cannot tell: a "
+            "run-away law reaches them too)")
 
 
 def _saturated(info: np.ndarray | None, config: Any) -> str:
@@ -441,7 +445,7 @@ def diagnose(status: str, detail: int, t_end: float, sig: dict[str, float], conf
                 f"sample; the bound crossing (R_e = {sig['R_e']:.4g} m, b1 = {sig['b1']:.4g} m) "
                 "is its consequence, not a slow loss of the prescribed performance")
     if detail == D_SATURATED and info is not None:
-        return _infeasible(at, sig, info, config)
+        return _lost_saturated(at, sig, info, config)
     own = ctrl.diagnose(detail, at, sig, config)
     if own is not None:
         return own

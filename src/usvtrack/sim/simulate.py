@@ -122,7 +122,7 @@ def simulate(config: Scenario | str | Any, *, log_every: int | None = None) -> R
     Returns
     -------
     Result
-        Named signals, status (``ok``, ``pp_violated``, ``infeasible``, ``singular``,
+        Named signals, status (``ok``, ``pp_violated``, ``saturated``, ``singular``,
         ``diverged``), diagnosis and summary. A failed run keeps everything recorded up to
         the failing sample.
 

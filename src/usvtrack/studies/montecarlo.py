@@ -51,7 +51,7 @@ HALVES = {
 SUITES = {"default": 1000, "stress": 200}
 
 #: the statuses a case can end with, in table order
-STATUSES = ("ok", "pp_violated", "infeasible", "diverged", "singular", "error")
+STATUSES = ("ok", "pp_violated", "saturated", "diverged", "singular", "error")
 
 #: the draws every case makes besides its position: (field, low, high), uniform
 _UNIFORM = (("initial.u", -0.5, 0.5), ("initial.v", -0.5, 0.5), ("initial.r", -0.2, 0.2),
@@ -522,7 +522,7 @@ def compare_table(dirs: dict[str, str | Path], families: tuple[str, ...] | None 
             with open_store(Path(d) / f) as store:
                 frames[f], studies[f] = store.frame(), store.study
         per_law[law] = {r["family"]: r for r in family_rows(frames, studies)}
-    L = ["| family | T [s] | Ts [s] | law | cases | ok | pp_violated | infeasible | diverged "
+    L = ["| family | T [s] | Ts [s] | law | cases | ok | pp_violated | saturated | diverged "
          "| singular | not ok, 95 % CI | chattering | median tx/s τ_u / τ_r | max R_n |",
          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for f in families:
@@ -530,7 +530,7 @@ def compare_table(dirs: dict[str, str | Path], families: tuple[str, ...] | None 
             r = rows[f]
             extra = f" (+{r['error']} error)" if r["error"] else ""
             L.append(f"| {f} | {r['T']:g} | {r['Ts']:g} | {law} | {r['cases']} | {r['ok']} | "
-                     f"{r['pp_violated']} | {r['infeasible']} | {r['diverged']} | "
+                     f"{r['pp_violated']} | {r['saturated']} | {r['diverged']} | "
                      f"{r['singular']}{extra} | {_pct(r['not_ok_lo'], r['not_ok_hi'])} | "
                      f"{r['chattering']} | {r['median_tx_u']:.3g} / {r['median_tx_r']:.3g} | "
                      f"{r['max_R_n']:.3g} |")

@@ -32,6 +32,7 @@ from ..config import dumps, loads
 from ..core.files import atomic_dir, atomic_file, check_out
 from ..core.jit import source_hash
 from ..core.params import ConfigError
+from ..core.status import LEGACY_LABELS
 from ..outputs.tables import write_table
 from ..sim.batch import process_pool, run_summary, stop_pool
 from .arrays import ArrayCases
@@ -127,7 +128,10 @@ class Store:
         """All finished cases as a :class:`pandas.DataFrame`, ordered by case index."""
         import pandas as pd
 
-        return pd.read_sql_query("SELECT * FROM cases ORDER BY idx", self.db)
+        df = pd.read_sql_query("SELECT * FROM cases ORDER BY idx", self.db)
+        if "status" in df:  # a store of an earlier version: its labels as they are now
+            df["status"] = df["status"].replace(LEGACY_LABELS)
+        return df
 
     def close(self) -> None:
         self.db.close()
