@@ -23,20 +23,38 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_the_paper_vessels_action_scale_is_its_closed_form():
-    """No limits on paper-I: τ_u = 2 d11(2U) 2U with d11(u) = d_u + d_u2|u| + d_u3 u² (Table
-    1) at U = U_d = 0.5, and τ_r = 4 m33 (π/2) (U/L)², L = 1 ship length."""
+    """No limits on paper-I: τ_u = m11 2U/(L/U) + d11(2U) 2U with d11(u) = d_u + d_u2|u| +
+    d_u3 u² (Table 1) at U = U_d = 0.5, L = 1 ship length, and τ_r = 4 m33 (π/2) (2U/L)²."""
     s = usvtrack.paper_scenario("I")
     v, U = s.vessel, s.reference.U_d
     sc = scales(s)
-    assert sc.tau_u == pytest.approx(2 * (v.d_u + v.d_u2 * 2 * U + v.d_u3 * (2 * U) ** 2)
-                                     * 2 * U, rel=1e-12)
-    assert sc.tau_r == pytest.approx(4 * v.m33 * (math.pi / 2) * U**2, rel=1e-12)
+    d11 = v.d_u + v.d_u2 * 2 * U + v.d_u3 * (2 * U) ** 2
+    assert sc.tau_u == pytest.approx(v.m11 * 2 * U / (1.0 / U) + d11 * 2 * U, rel=1e-12)
+    assert sc.tau_r == pytest.approx(4 * v.m33 * (math.pi / 2) * (2 * U) ** 2, rel=1e-12)
     assert sc.source_u.startswith("derived") and sc.speed == U and sc.length == s.b1_0
-    # the paper's law's steady commands are useful actions, not < 0.01 of the range
-    r = usvtrack.simulate(s.set("simulation.T", 40.0))
-    late = r.t > 20.0
-    a_u = np.abs(r["tau_u"][late]) / sc.tau_u
-    assert 0.05 < np.median(a_u) < 0.5 and np.abs(r["tau_r"][late]).max() / sc.tau_r < 1.0
+
+
+@pytest.mark.parametrize("law", ["paper", "robust"])
+def test_the_papers_laws_as_policies_keep_the_bound_at_the_default_scales(law):
+    """docs/rl.md's claim: at the derived scales, frame_skip 10, the law's commands clipped to
+    the action box, paper-I from three seeded starts of the default distribution (up to 20 m
+    away), 60 s: the bound kept every time (the previous scales, 0.125 in surge, lost it
+    twice in three)."""
+    from usvtrack.sim.machine import ControllerMachine
+
+    cfg = usvtrack.paper_scenario("I", controller=law).set("simulation.T", 60.0)
+    for seed in range(3):
+        env = TrackingEnv(cfg, frame_skip=10)
+        env.reset(seed=seed)
+        machine = ControllerMachine(cfg)
+        cs = machine.init(env.t, env.state)
+        while True:
+            (tu, tr), cs, _sig, _st = machine.step(env.t, env.Ts, env.state, cs)
+            a = np.clip([tu / env.limits[0], tr / env.limits[1]], -1.0, 1.0)
+            _o, _r, term, trunc, info = env.step(a.astype(np.float32))
+            if term or trunc:
+                break
+        assert info["status"] == "ok" and trunc, (law, seed, info["status"], env.t)
 
 
 def test_real_vessels_take_their_thrusters_limits_and_the_actuator_wins():

@@ -72,18 +72,24 @@ def scales(s: Scenario) -> Scales:
     """The action and observation scales of scenario ``s`` (docs/rl.md, "Actions").
 
     Each channel's command at action ±1 is the actuator's limit where it is finite, else the
-    thrusters' (:meth:`usvtrack.Thruster.force_limits`), else derived from the vessel:
-    ``τ_u = 2 d11(2U) 2U``, twice the surge force that holds twice the reference's speed
-    ``U``, and ``τ_r = 4 m33 (π/2) (U/L)²``, the moment that turns the hull (length ``L``) by a
-    right angle, from rest to rest, in the time it takes to travel its length.
+    thrusters' (:meth:`usvtrack.Thruster.force_limits`), else derived from the vessel, with
+    ``U`` the reference's speed and ``L`` the hull's length: ``τ_u = m11 2U/(L/U) + d11(2U) 2U``,
+    the force that takes the vessel from rest to twice the reference's speed in the time the
+    reference travels a hull length, against the damping there; ``τ_r = 4 m33 (π/2)
+    (2U/L)²``, the moment that turns the hull by a right angle, from rest to rest, in the time
+    the reference travels half a hull length. (With these, the paper's law and the robust
+    variant as policies, their commands clipped, keep the bound of paper-I from the default
+    starts: docs/rl.md.)
     """
     vessel, vp = s.component("vessel"), s.vessel
     L = vessel.length or 1.0
     ref = s.component("reference")
     out = ref.kernel("output")(0.0, s.eta_d0, ref.kernel_params(s.reference, s))
     U = math.hypot(out[3], out[4]) or 0.1 * L
-    derived = (2.0 * float(vessel.damping_matrix(vp, (2 * U, 0.0, 0.0))[0, 0]) * 2 * U,
-               4.0 * float(vessel.mass_matrix(vp)[2, 2]) * (math.pi / 2) * (U / L) ** 2)
+    M = vessel.mass_matrix(vp)
+    derived = (float(M[0, 0]) * 2 * U / (L / U)
+               + float(vessel.damping_matrix(vp, (2 * U, 0.0, 0.0))[0, 0]) * 2 * U,
+               4.0 * float(M[2, 2]) * (math.pi / 2) * (2 * U / L) ** 2)
     lim = s.command_limits()
     own = (s.actuator, s.thruster)
     chosen = []
