@@ -392,6 +392,9 @@ def main() -> int:
     print(f"vectorised block / case by case, same run: batch {b / s:.2f}x, study "
           f"{res['study']['value'] / res['study_per_case']['value']:.2f}x")
     print(f"usvtrack paper: {res['paper']['split']}")
+    if "vector" in res:
+        print(f"vector env / single env (frame_skip 1), vehicle-samples per second, same run: "
+              f"{res['vector']['value'] / res['env_single']['value']:.0f}x")
     if args.save:
         Path(args.save).write_text(json.dumps(res, indent=2) + "\n")
     return 0

@@ -10,7 +10,7 @@ import subprocess
 import sys
 
 import usvtrack
-from usvtrack.sim.metrics import rms_label, status_label
+from usvtrack.sim.metrics import rms_label, shown_status
 
 
 def _numbers(stdout: str) -> dict[str, str]:
@@ -49,7 +49,7 @@ def test_a_law_that_leaves_the_bound_unstopped_says_so(tmp_path):
     assert s["status"] == "ok" and s["max_R_n"] > 1.0 and s["bound_kept"] is False
     assert p.stdout.startswith(f"{s['scenario']}: ok, bound not kept (max R_n = ")
     kept = usvtrack.simulate(usvtrack.paper_scenario("I").set("simulation.T", 2.0)).summary
-    assert kept["bound_kept"] is True and status_label(kept) == "ok"
+    assert kept["bound_kept"] is True and shown_status(kept) == "ok"
 
 
 def test_compare_marks_the_unbounded_variant_that_left_the_bound(tmp_path):

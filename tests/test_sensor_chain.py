@@ -12,8 +12,10 @@ and its verdicts stay on the true vessel.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,3 +177,26 @@ def test_the_vector_env_sees_what_the_single_env_sees():
         o1, r1, *_ = single.step(a)
         ov, rv, *_ = vec.step(np.stack([a, a]))
         assert rv[0] == r1 == rv[1]
+
+
+def test_a_plug_in_sensor_takes_its_place_in_a_chain(tmp_path):
+    """A user's compass (tests/plugins/compass.py, selected as "compass:Compass") after a GNSS
+    receiver that passes its input through: the law reads the true state with the compass's
+    deviation added to the heading, exactly; the record names the plug-in's own signal."""
+    plugins = str(Path(__file__).parent / "plugins")
+    f = tmp_path / "s.toml"
+    silent = "\n".join(f"{k.split('.')[-1]} = {v}" for k, v in SILENT_GNSS)
+    f.write_text(f'[simulation]\nT = 2.0\nlog_every = 1\n[sensor]\nkind = ["gnss", '
+                 f'"compass:Compass"]\n[sensor.gnss]\n{silent}\n'
+                 '[sensor."compass:Compass"]\ndeviation = 0.02\n')
+    p = subprocess.run([sys.executable, "-m", "usvtrack", "run", str(f), "--out",
+                        str(tmp_path / "o"), "--no-figures"], capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": plugins})
+    assert p.returncode == 0, p.stderr
+    import pandas as pd
+
+    d = pd.read_parquet(tmp_path / "o" / "timeseries.parquet")
+    assert "compass_psi" in d.columns
+    np.testing.assert_array_equal(d["psi_meas"], d["psi"] + 0.02)
+    np.testing.assert_array_equal(d["x_meas"], d["x"])
+    np.testing.assert_array_equal(d["compass_psi"], d["psi_meas"])

@@ -498,7 +498,7 @@ def _run(args: argparse.Namespace, cfg) -> int:
         os.environ[NO_JIT_ENV] = "1"
     scenario = cfg.load_config(args.config)
     check_out(args.out, args.overwrite)  # before the run: a bad --out wastes no time
-    from .sim.metrics import rms_label, status_label
+    from .sim.metrics import rms_label, shown_status
     from .sim.simulate import simulate
 
     result = simulate(scenario, log_every=args.log_every)
@@ -509,7 +509,7 @@ def _run(args: argparse.Namespace, cfg) -> int:
 
             save_figures(result, tmp)
     s = result.summary
-    print(f"{scenario.name}: {status_label(s)} — {s['message']}")
+    print(f"{scenario.name}: {shown_status(s)} — {s['message']}")
     rms = s["rms_R_e_last_50s"]
     print(f"max R_n = {s['max_R_n']:.4f}, RMS R_e ({rms_label(s)}) = "
           f"{'n/a' if rms is None else format(rms, '.4g')}, "

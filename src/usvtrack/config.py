@@ -169,7 +169,7 @@ class Scenario:
         mine = self.to_dict()
         del mine["scenario"]
         mine["simulation"]["log_every"] = ref["simulation"]["log_every"]  # records, no physics
-        changed = _changed_paths(ref, mine)
+        changed = list(changed_values(ref, mine))
         if not changed:
             return self
         shown = ", ".join(changed[:4]) + (f" and {len(changed) - 4} more"
@@ -222,18 +222,28 @@ class Scenario:
         """The largest ``|τ_u|`` and ``|τ_r|`` the vessel can be given, per channel: the
         actuator's limit where it is finite, else the thrusters' (:meth:`usvtrack.Thruster.
         force_limits`), else None (no limit)."""
+        (u, _), (r, _) = self._limits()
+        return u, r
+
+    def command_limit_sources(self) -> tuple[str | None, str | None]:
+        """Where each of :meth:`command_limits` comes from, per channel: ``"actuator limit"``,
+        ``"thrusters '<name>'"``, or None (no limit)."""
+        (_, u), (_, r) = self._limits()
+        return u, r
+
+    def _limits(self) -> tuple[tuple[float | None, str | None], ...]:
         act = self.actuator
         own = (getattr(act, "tau_u_max", math.inf), getattr(act, "tau_r_max", math.inf))
         thr = self.component("thruster").force_limits(self.thruster)
         out = []
         for i in (0, 1):
             if math.isfinite(own[i]):
-                out.append(float(own[i]))
+                out.append((float(own[i]), "actuator limit"))
             elif thr is not None and math.isfinite(thr[i]):
-                out.append(float(thr[i]))
+                out.append((float(thr[i]), f"thrusters {self.component_name('thruster')!r}"))
             else:
-                out.append(None)
-        return out[0], out[1]
+                out.append((None, None))
+        return tuple(out)
 
     @property
     def b1_0(self) -> float:
@@ -584,16 +594,17 @@ def _preset_dict(name: str) -> dict[str, Any] | None:
     return _preset_dicts[name]
 
 
-def _changed_paths(a: dict[str, Any], b: dict[str, Any], prefix: str = "") -> list[str]:
-    """Dotted paths whose values differ between two nested dicts."""
-    out = []
+def changed_values(a: dict[str, Any], b: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """The dotted paths whose values differ between two nested dicts (a scenario's
+    :meth:`Scenario.to_dict`), each with its value in ``b`` (None where ``b`` has none)."""
+    out: dict[str, Any] = {}
     for k in dict.fromkeys([*a, *b]):
         x, y = a.get(k), b.get(k)
         path = f"{prefix}{k}"
         if isinstance(x, dict) and isinstance(y, dict):
-            out += _changed_paths(x, y, path + ".")
+            out.update(changed_values(x, y, path + "."))
         elif x != y:
-            out.append(path)
+            out[path] = y
     return out
 
 

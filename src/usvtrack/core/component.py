@@ -236,6 +236,12 @@ def component_of(params: Params) -> type[Component]:
     return comp
 
 
+#: the SI unit of each quantity outputs label (a vessel model in another system says otherwise:
+#: :meth:`Vessel.unit`)
+SI_UNITS = {"length": "m", "speed": "m/s", "time": "s", "rate": "rad/s", "force": "N",
+            "moment": "N m", "angle": "deg"}
+
+
 class Vessel(Component):
     """A 3-DOF vessel model. State ``(x, y, ψ, u, v, r)``: pose η in the earth frame, body
     velocities ν.
@@ -261,10 +267,6 @@ class Vessel(Component):
     #: Gymnasium environment's action and observation scales) and drawings; None: unknown
     length: ClassVar[float | None] = None
 
-    #: SI units of the quantities outputs label, and their bis counterparts
-    _SI_UNITS: ClassVar[dict[str, str]] = {"length": "m", "speed": "m/s", "time": "s",
-                                            "rate": "rad/s", "force": "N", "moment": "N m",
-                                            "angle": "deg"}
     #: a bis model's lengths, speeds and times are labelled as the paper writes them (m, m/s,
     #: s); its forces and moments, which the paper leaves without a unit, "non-dim."
     _BIS_UNITS: ClassVar[dict[str, str]] = {"length": "m", "speed": "m/s", "time": "s",
@@ -275,7 +277,7 @@ class Vessel(Component):
     def unit(cls, quantity: str) -> str:
         """The unit of ``quantity`` (``length``, ``speed``, ``time``, ``rate``, ``force``,
         ``moment``, ``angle``) in this model's system, for labels."""
-        return (cls._BIS_UNITS if cls.bis_length else cls._SI_UNITS)[quantity]
+        return (cls._BIS_UNITS if cls.bis_length else SI_UNITS)[quantity]
 
     @classmethod
     def units_note(cls) -> str:

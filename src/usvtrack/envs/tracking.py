@@ -90,17 +90,11 @@ def scales(s: Scenario) -> Scales:
     derived = (float(M[0, 0]) * 2 * U / (L / U)
                + float(vessel.damping_matrix(vp, (2 * U, 0.0, 0.0))[0, 0]) * 2 * U,
                4.0 * float(M[2, 2]) * (math.pi / 2) * (2 * U / L) ** 2)
-    lim = s.command_limits()
-    own = (s.actuator, s.thruster)
-    chosen = []
-    for i in (0, 1):
-        if lim[i] is None:
-            chosen.append((derived[i], f"derived from vessel {s.component_name('vessel')!r}"))
-        elif math.isfinite(getattr(own[0], ("tau_u_max", "tau_r_max")[i], math.inf)):
-            chosen.append((lim[i], "actuator limit"))
-        else:
-            chosen.append((lim[i], f"thrusters {s.component_name('thruster')!r}"))
-    return Scales(chosen[0][0], chosen[1][0], chosen[0][1], chosen[1][1], s.b1_0, U, U / L)
+    lim, src = s.command_limits(), s.command_limit_sources()
+    own = f"derived from vessel {s.component_name('vessel')!r}"
+    tau = [d if v is None else v for v, d in zip(lim, derived, strict=True)]
+    why = [own if w is None else w for w in src]
+    return Scales(tau[0], tau[1], why[0], why[1], s.b1_0, U, U / L)
 
 
 @dataclass(frozen=True)

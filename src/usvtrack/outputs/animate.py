@@ -23,6 +23,7 @@ from matplotlib import animation  # noqa: E402
 from ..config import load_config  # noqa: E402
 from ..control.funnel import b1 as b1_of_t  # noqa: E402
 from ..core.params import ConfigError  # noqa: E402
+from ..core.status import status_label  # noqa: E402
 from ..sim.result import read_record as _read_record  # noqa: E402
 
 __all__ = ["animate", "read_record", "hull"]
@@ -59,7 +60,8 @@ def animate(run_dir: str | Path, out: str | Path, *, fps: int = 20, duration: fl
     cfg = load_config(Path(run_dir) / "config.toml")
     rec = read_record(run_dir)
     summary_path = Path(run_dir) / "summary.json"
-    status = json.loads(summary_path.read_text())["status"] if summary_path.exists() else "?"
+    status = (status_label(json.loads(summary_path.read_text())["status"])  # an older run's too
+              if summary_path.exists() else "?")
     t = rec["t"]
     n_frames = max(1, int(round(fps * duration)))
     idx = np.linspace(0, t.size - 1, n_frames).round().astype(int)

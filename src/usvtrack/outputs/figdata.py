@@ -21,6 +21,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..core.component import SI_UNITS
+
 __all__ = ["Layout", "envelope", "Trace", "trace", "tail_length", "percentiles", "Zoom",
            "RunView", "ROBUST_PERCENT", "view", "NEEDS", "SAVE_DPI", "SCALES"]
 
@@ -276,9 +278,7 @@ PANELS = {
 }
 #: the quantized channels of Figure 8: (command, sent value, the quantity)
 CHANNELS = (("tau_u", "Q_tau_u", "force"), ("tau_r", "Q_tau_r", "moment"))
-#: the SI unit of each quantity a figure labels (a vessel model may say otherwise)
-SI_UNITS = {"length": "m", "speed": "m/s", "time": "s", "rate": "rad/s", "force": "N",
-            "moment": "N m", "angle": "deg"}
+
 
 #: file stem -> the signals the figure needs; a figure whose signals a run does not record (a
 #: controller without λ̂ has no Figure 5) is skipped, not faked

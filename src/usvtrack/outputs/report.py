@@ -15,7 +15,7 @@ from typing import Any
 
 from ..core.params import ConfigError
 from ..core.processes import ProcessStream, WorkerError, process_pool, stop_pool
-from ..sim.metrics import rms_label, status_label
+from ..sim.metrics import rms_label, shown_status
 from . import figdata
 from .paper_runs import SCENARIOS, VARIANTS, RunRecord, simulations
 
@@ -94,7 +94,7 @@ class _Paper:
                 if kind == "run":
                     runs[record.name] = record
                     s = record.summary
-                    echo(f"{record.name:<16} {status_label(s):<12} t_end={s['t_end']:8.3f} "
+                    echo(f"{record.name:<16} {shown_status(s):<12} t_end={s['t_end']:8.3f} "
                          f"s  max R_n={s['max_R_n']:.4f}")
                     if v is not None:
                         self._figures(v, record.quantizer)
@@ -217,7 +217,7 @@ def _row(r: RunRecord) -> str:
     link = s["unquantized_per_s"]
     red_u = "—" if not s["transmissions_per_s_u"] else f"{link / s['transmissions_per_s_u']:.0f}x"
     red_r = "—" if not s["transmissions_per_s_r"] else f"{link / s['transmissions_per_s_r']:.0f}x"
-    return (f"| {s['quantizer_u']} | **{status_label(s)}** | {s['t_end']:.3f} | "
+    return (f"| {s['quantizer_u']} | **{shown_status(s)}** | {s['t_end']:.3f} | "
             f"{s['max_R_n']:.4f} | {_f(s['rms_R_e_last_50s'])} | "
             f"{_f(s['transmissions_per_s_u'], '.1f')} | {_f(s['transmissions_per_s_r'], '.1f')} | "
             f"{link:.0f} | {red_u} / {red_r} |")
@@ -398,7 +398,7 @@ def render_report(results: dict[str, RunRecord], figures: bool,
               "|---|---|---|---|---|"]
         for n, r in diagnostics.items():
             s_ = r.summary
-            L.append(f"| {n} | **{status_label(s_)}** | {s_['t_end']:.3f} | {s_['max_R_n']:.4f} | "
+            L.append(f"| {n} | **{shown_status(s_)}** | {s_['t_end']:.3f} | {s_['max_R_n']:.4f} | "
                      f"{_f(s_['rms_R_e_last_50s'])} |")
         L.append("")
     L += _drift(results)

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import Scenario
+from ..config import Scenario, changed_values
 from ..core.params import ConfigError
 from ..core.processes import ProcessStream, WorkerError, process_pool, stop_pool
 from .compose import loop_module
@@ -171,7 +171,7 @@ def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
                                       "must be a usvtrack Scenario")
                 if first[0] is None:
                     first[0] = c
-                    ref.update(c.to_dict())
+                    ref.update((k, v) for k, v in c.to_dict().items() if k != "scenario")
                 _check_structure(first[0], c, counter[0])
                 if not keep_timeseries:
                     labels.append((counter[0], changes(ref, first[0], c)))
@@ -204,24 +204,11 @@ def iter_batch(configs: Iterable[Scenario], workers: int | None = None, *,
 
 def changes(ref: dict[str, Any], first: Scenario, c: Scenario) -> dict[str, Any]:
     """The dotted paths (and values) at which case ``c`` differs from the batch's first case
-    ``first`` (``ref``: its :meth:`~usvtrack.Scenario.to_dict`), its name and description
-    aside: what a batch summary's ``changed`` holds."""
+    ``first`` (``ref``: its :meth:`~usvtrack.Scenario.to_dict` without the ``scenario``
+    table), its name and description aside: what a batch summary's ``changed`` holds."""
     if c is first:
         return {}
-    mine = c.to_dict()
-    out: dict[str, Any] = {}
-    for key in dict.fromkeys([*ref, *mine]):
-        if key != "scenario":
-            _diff(ref.get(key), mine.get(key), key, out)
-    return out
-
-
-def _diff(a: Any, b: Any, path: str, out: dict[str, Any]) -> None:
-    if isinstance(a, dict) and isinstance(b, dict):
-        for k in dict.fromkeys([*a, *b]):
-            _diff(a.get(k), b.get(k), f"{path}.{k}", out)
-    elif a != b:
-        out[path] = b
+    return changed_values(ref, {k: v for k, v in c.to_dict().items() if k != "scenario"})
 
 
 def simulate_batch(configs: Sequence[Scenario] | Iterable[Scenario], workers: int | None = None,

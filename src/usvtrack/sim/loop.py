@@ -889,9 +889,9 @@ def env_advance(k, n, state, command, case, Ts, N, k_win):
     status = OK
     detail = D_NONE
     end = min(k + n, N)
+    ref, eta_nu, track = _measure(k * Ts, xs, P.reference, case.pf)  # then once per sample
     while k < end:
         t = k * Ts
-        ref, eta_nu, track = _measure(t, xs, P.reference, case.pf)
         ctl = (ref, eta_nu, track, st0, det0, tau_u, tau_r, (), cs_next, seen[0], (), ())
         st, det, tau, _Q, _l, _t, chain, books, _done = _act(
             k, Ts, N, k_win, sat_need, ctl, chain, books, cp, case.pf, case.bound,
@@ -908,8 +908,7 @@ def env_advance(k, n, state, command, case, Ts, N, k_win):
         if det != D_NONE:
             status, detail = DIVERGED, det
             break
-    if status == OK:  # the state reached: would the next sample's verdict end the run?
-        ref, eta_nu, track = _measure(k * Ts, xs, P.reference, case.pf)
+    if status == OK:  # the state reached (measured above): would its verdict end the run?
         status, detail = _verdict(track, OK, D_NONE, eta_nu, ref, books[0][1], books[1][6],
                                   sat_need, case.stop_at_bound)
     sent, scores = books[1], books[2]

@@ -9,7 +9,7 @@ import numpy as np
 from .layout import RMS_WINDOW
 
 __all__ = ["summarize", "required_surge_thrust", "failure_mechanism", "chatter_summary",
-           "SUMMARY_KEYS", "CHATTER_FRACTION", "CHATTER_GROWTH", "may_chatter", "status_label",
+           "SUMMARY_KEYS", "CHATTER_FRACTION", "CHATTER_GROWTH", "may_chatter", "shown_status",
            "rms_label", "rms_window", "horizon_note"]
 
 #: keys of every summary (and of ``summary.json``), in order
@@ -104,7 +104,7 @@ def rms_label(summary: dict[str, Any]) -> str:
     return f"last {w:g} s" if w >= RMS_WINDOW else f"whole {w:g} s run"
 
 
-def status_label(summary: dict[str, Any]) -> str:
+def shown_status(summary: dict[str, Any]) -> str:
     """The status of ``summary`` as a line or a table shows it: a run that ended ``ok`` with
     R_e outside the bound (a law that does not enforce it) says so."""
     status = summary["status"]

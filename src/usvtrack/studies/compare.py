@@ -25,7 +25,7 @@ from ..control.paper import PaperControllerParams, RobustControllerParams
 from ..control.quantizer import LogQuantizer, NoQuantizer
 from ..core.params import ConfigError
 from ..outputs.tables import write_table
-from ..sim.metrics import rms_label, rms_window, status_label
+from ..sim.metrics import rms_label, rms_window, shown_status
 from ..sim.result import Result
 from ..sim.simulate import simulate
 
@@ -99,7 +99,7 @@ def compare(base: Scenario, out: str | Path, names: Sequence[str] = tuple(VARIAN
         r = simulate(c)
         r.save(out / c.name, every=10, format="csv")
         results[c.name] = r
-        echo(f"{c.name:<16} {status_label(r.summary):<12} max R_n = "
+        echo(f"{c.name:<16} {shown_status(r.summary):<12} max R_n = "
              f"{r.summary['max_R_n']:.4f}")
     rows = [_row(n, r) for n, r in results.items()]
     write_table(rows, COMPARE_COLUMNS, out / "compare", caption=f"Comparison on {base.name}")
