@@ -51,6 +51,16 @@ def _positive_float(text: str) -> float:
     return x
 
 
+def _fraction(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number >= 0 and < 1, got {text!r}") from None
+    if not 0.0 <= x < 1.0:
+        raise argparse.ArgumentTypeError(f"must be a number >= 0 and < 1, got {x:g}")
+    return x
+
+
 _OVERWRITE = "replace a non-empty --out (removed only once the new outputs are complete)"
 _DASK = "tcp://HOST:PORT of a Dask scheduler, or local:N for a LocalCluster of N workers"
 _DASK_TIMEOUT = "seconds to wait for the Dask scheduler before giving up"
@@ -173,6 +183,10 @@ def _parser() -> argparse.ArgumentParser:
                     "same suite's benchmark)")
     _pool_options(bm)
     bm.add_argument("--no-figures", action="store_true", help="skip the overlay figures")
+    bm.add_argument("--feasibility", action="store_true",
+                    help="decide each scenario with the feasibility oracle (CasADi) and show "
+                    "the verdicts beside the leaderboard; cached per scenario, the first "
+                    "decision costs 10-66 s a scenario on 2 cores")
     bm.add_argument("--overwrite", action="store_true",
                     help="replace an output directory that holds something else")
     bm.add_argument("--no-progress", action="store_true", help="no progress output")
@@ -188,6 +202,26 @@ def _parser() -> argparse.ArgumentParser:
     tu.add_argument("--seed", type=int, default=2026, help="seed of the draws, an integer >= 0")
     _pool_options(tu)
     tu.add_argument("--no-progress", action="store_true", help="no progress output")
+
+    fe = sub.add_parser("feasibility", help="is the prescribed bound achievable at all? an "
+                        "optimal-control witness replayed through the simulator, a proof that "
+                        "it is not, or undecided (needs CasADi: usvtrack[optimal])")
+    fe._sub = "feasibility"
+    fe.add_argument("config", help="scenario TOML file, or a preset name")
+    fe.add_argument("--out", required=True, help="output directory (absent or empty): "
+                    "feasibility.json, and witness.toml when feasible")
+    fe.add_argument("--horizon", type=_positive_float, default=None, metavar="S",
+                    help="seconds to decide (None: the scenario's simulation.T)")
+    fe.add_argument("--grid", type=_positive_float, default=None, metavar="S",
+                    help="the optimiser's control interval [s], a multiple of 8 Ts (None: the "
+                    "smallest with at most 300 intervals over the horizon)")
+    fe.add_argument("--margin", type=_fraction, default=0.1,
+                    help="the optimiser keeps R_e <= (1 - margin) b1")
+    fe.add_argument("--rounds", type=_positive_int, default=3, metavar="N",
+                    help="solve-track-replay rounds at most (the replay's force error fed "
+                    "into the next solve)")
+    fe.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    fe.add_argument("--no-progress", action="store_true", help="no progress output")
 
     mv = sub.add_parser("manoeuvre", help="a turning circle or zig-zag of a vessel model: "
                         "figures and the usual numbers")
@@ -443,6 +477,8 @@ def _dispatch(args: argparse.Namespace) -> int:
                        format=args.record, overwrite=args.overwrite)
         print(f"{args.case}: {r.status} — {r.message}; outputs in {args.out}")
         return 0 if r.ok else 1
+    if args.cmd == "feasibility":
+        return _feasibility(args, cfg)
     if args.cmd == "manoeuvre":
         from .studies.manoeuvre import manoeuvre
 
@@ -520,6 +556,35 @@ def _run(args: argparse.Namespace, cfg) -> int:
     return 0 if result.ok else 1
 
 
+def _feasibility(args: argparse.Namespace, cfg) -> int:
+    """``usvtrack feasibility``: every input checked before DIR is created; one verdict line."""
+    from .models.symbolic import allocation_of, vessel_function
+    from .studies.feasibility import check_options, feasibility
+
+    scenario = cfg.load_config(args.config)
+    check_options(scenario, args.horizon, args.grid, args.margin)
+    vessel_function(scenario.component("vessel"), scenario.vessel)
+    allocation_of(scenario.component("thruster"), scenario.thruster)
+    check_out(args.out, args.overwrite)
+    echo = None if args.no_progress else (lambda s: print(f"  {s}", file=sys.stderr, flush=True))
+    with atomic_dir(args.out, args.overwrite) as tmp:
+        doc = feasibility(scenario, tmp, horizon=args.horizon, grid=args.grid,
+                          margin=args.margin, rounds=args.rounds, echo=echo)
+    out = Path(args.out)
+    w, v = doc["witness"], doc["verdict"]
+    if v == "feasible":
+        why = (f"the witness keeps max R_n = {w['max_R_n']:.4f} < 1, replayed through the "
+               f"simulator (status ok): {out / 'witness.toml'}")
+    elif v == "infeasible":
+        why = f"proof by the speed envelope: {doc['certificate']['statement']}"
+    else:
+        why = (f"no witness (the best replay: {w['status']}, max R_n = {w['max_R_n']:.4f}) and "
+               "no certificate applies")
+    print(f"{scenario.name}: {v} over {doc['horizon_s']:g} s — {why}; "
+          f"{out / 'feasibility.json'} ({doc['wall_s']:.0f} s)")
+    return 0
+
+
 def _component(name: str, kind: str | None, registries, cfg) -> int:
     """``usvtrack components NAME``: each component of that name (of ``kind``), whole."""
     from .core.component import SLOTS
@@ -582,13 +647,29 @@ def _benchmark(args: argparse.Namespace) -> int:
 
     suite = load_suite(args.suite)
     _check_pool(args)
+    if args.feasibility:
+        from .models.symbolic import casadi
+
+        casadi()  # missing: one line before anything runs
     _kept[0] = (f"the finished cases are kept in {args.out}/studies/; the same command "
                 "resumes the benchmark")
     rows = run_benchmark(suite, args.out, workers=args.workers, dask=args.dask,
                          dask_timeout=args.dask_timeout, figures=not args.no_figures,
-                         overwrite=args.overwrite, progress=not args.no_progress)
+                         overwrite=args.overwrite, progress=not args.no_progress,
+                         feasibility=args.feasibility)
     ok = sum(r["status"] == "ok" for r in rows)
     print(f"{len(rows)} runs ({ok} ok); leaderboard: {Path(args.out) / 'leaderboard.md'}")
+    if args.feasibility:
+        from .studies.benchmark import VERDICTS, _verdicts
+
+        verdicts = _verdicts(Path(args.out))
+        for name, v in verdicts.items():
+            lost = [r["controller"] for r in rows if r["scenario"] == name
+                    and v["verdict"] == "feasible"
+                    and (r["status"] != "ok" or (r["max_R_n"] or 0.0) >= 1.0)]
+            print(f"  {name}: {v['verdict']}" + (f" (lost by: {', '.join(lost)})" if lost
+                                                 else ""))
+        print(f"verdicts: {Path(args.out) / VERDICTS}")
     return 0
 
 

@@ -131,6 +131,9 @@ def supply_rhs(c, s, nu, tau, current, p):
 class GeneralVessel(Vessel):
     """Base of the models in the general form: M from the parameters m11, m22, m23, m33."""
 
+    #: its ``rhs`` runs on CasADi symbols as written (usvtrack.models.symbolic)
+    differentiable = True
+
     @classmethod
     def mass_matrix(cls, params: Params) -> np.ndarray:
         return np.array([[params.m11, 0, 0], [0, params.m22, params.m23],

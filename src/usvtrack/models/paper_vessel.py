@@ -95,6 +95,8 @@ class PaperVessel(Vessel):
     params_class = VesselParams
     kernels = {"rhs": paper_rhs}
     equation = "(1)-(2)"
+    #: its ``rhs`` runs on CasADi symbols as written (usvtrack.models.symbolic)
+    differentiable = True
     #: Fossen's non-dimensional model of a 76.2 m supply vessel (docs/models.md)
     bis_length = 76.2
     length = 1.0  # one ship length, the bis unit

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -47,11 +47,32 @@ from .actuator import saturate
 
 __all__ = ["IdealThruster", "IdealThrusterParams", "ThrustLag", "ThrustLagParams",
            "OtterThrusters", "OtterThrusterParams", "CyberShip2Thrusters",
-           "CyberShip2ThrusterParams", "lag_sample", "cs2_thrust", "cs2_speed"]
+           "CyberShip2ThrusterParams", "lag_sample", "cs2_thrust", "cs2_speed", "Allocation"]
 
 _LIM = dict(lo=0.0, lo_open=True, allow_inf=True)
 _POS = dict(lo=0.0, lo_open=True)
 G = 9.81
+
+
+class Allocation(NamedTuple):
+    """What a thruster makes of a command ``c = (τ_u, τ_r)`` once its shafts have settled,
+    written as matrices so that an optimiser can differentiate it (the feasibility oracle,
+    docs/feasibility.md): the applied forces ``(X, Y, N) = G c`` and the actuators' thrusts
+    ``T = A c``, each inside its limits ``lo ≤ T ≤ hi`` — the command is realised exactly, with
+    no clipping, if and only if every thrust is inside them. ``G`` is 3×2, ``A`` n×2; ``names``
+    the n actuators (none for the ideal thrusters). A thruster that declares its allocation
+    (:meth:`allocation`) is differentiable; ``tests/test_symbolic.py`` checks each against its
+    compiled ``step``."""
+
+    G: tuple[tuple[float, float], ...]
+    A: tuple[tuple[float, float], ...] = ()
+    lo: tuple[float, ...] = ()
+    hi: tuple[float, ...] = ()
+    names: tuple[str, ...] = ()
+
+
+#: the applied forces of an allocation that passes the command on: X = τ_u, Y = 0, N = τ_r
+_PASS = ((1.0, 0.0), (0.0, 0.0), (0.0, 1.0))
 
 
 @dataclass(frozen=True)
@@ -78,6 +99,11 @@ class IdealThruster(Thruster):
     source = "-"
     params_class = IdealThrusterParams
     kernels = {"init": no_state, "step": ideal_thruster_step}
+
+    @classmethod
+    def allocation(cls, params: IdealThrusterParams) -> Allocation:
+        """``X = τ_u``, ``N = τ_r``, no limits."""
+        return Allocation(_PASS)
 
 
 @kernel
@@ -137,6 +163,15 @@ class ThrustLag(Thruster):
         """The clipping limits, if both are finite."""
         lim = (float(params.tau_u_max), float(params.tau_r_max))
         return lim if all(map(math.isfinite, lim)) else None
+
+    @classmethod
+    def allocation(cls, params: ThrustLagParams) -> Allocation:
+        """Settled, each channel is its command, inside its finite limit (the lags are left
+        out: a settled shaft)."""
+        rows = [((1.0, 0.0), params.tau_u_max, "surge"), ((0.0, 1.0), params.tau_r_max, "yaw")]
+        rows = [r for r in rows if math.isfinite(r[1])]
+        return Allocation(_PASS, tuple(r[0] for r in rows), tuple(-r[1] for r in rows),
+                          tuple(r[1] for r in rows), tuple(r[2] for r in rows))
 
     @classmethod
     def kernel_params(cls, params: ThrustLagParams, scenario: Any) -> tuple:
@@ -221,6 +256,14 @@ class OtterThrusters(Thruster):
     def force_limits(cls, params: OtterThrusterParams) -> tuple[float, float]:
         """Both propellers full ahead; one full ahead and one full astern."""
         return 2.0 * params.thrust_max, params.l * (params.thrust_max + params.thrust_min)
+
+    @classmethod
+    def allocation(cls, params: OtterThrusterParams) -> Allocation:
+        """``T_port = τ_u/2 + τ_r/(2l)``, ``T_stbd = τ_u/2 − τ_r/(2l)`` (the step's
+        allocation), each in ``[−thrust_min, thrust_max]``; ``X = τ_u``, ``N = τ_r``."""
+        h = 0.5 / params.l
+        lo, hi = -params.thrust_min, params.thrust_max
+        return Allocation(_PASS, ((0.5, h), (0.5, -h)), (lo, lo), (hi, hi), ("port", "stbd"))
 
     @classmethod
     def kernel_params(cls, params: OtterThrusterParams, scenario: Any) -> tuple:
@@ -395,6 +438,24 @@ class CyberShip2Thrusters(Thruster):
         """Both main propellers full ahead; one full ahead and one full astern (the bow
         thruster's share aside)."""
         return 2.0 * params.thrust_max, params.l_y * (params.thrust_max - params.thrust_min)
+
+    @classmethod
+    def allocation(cls, params: CyberShip2ThrusterParams) -> Allocation:
+        """The step's allocation: ``T_p,s = (τ_u ± (1 − s_b) τ_r / l_y)/2`` in ``[thrust_min,
+        thrust_max]`` and the bow's ``T_b = s_b τ_r / l_x`` in ``±thrust_bow_max`` (its row
+        only with the bow thruster on); ``X = τ_u``, ``Y = T_b``, ``N = τ_r``."""
+        s_b = params.bow_share
+        h = 0.5 * (1.0 - s_b) / params.l_y
+        A = [(0.5, h), (0.5, -h)]
+        lo, hi = [params.thrust_min] * 2, [params.thrust_max] * 2
+        names = ["port", "stbd"]
+        if params.bow_thruster == "on":
+            A.append((0.0, s_b / params.l_x))
+            lo.append(-params.thrust_bow_max)
+            hi.append(params.thrust_bow_max)
+            names.append("bow")
+        G_ = ((1.0, 0.0), (0.0, s_b / params.l_x), (0.0, 1.0))
+        return Allocation(G_, tuple(A), tuple(lo), tuple(hi), tuple(names))
 
     @classmethod
     def kernel_params(cls, params: CyberShip2ThrusterParams, scenario: Any) -> tuple:

@@ -34,6 +34,7 @@ stores. A controller's metrics are those of ``docs/metrics.md``, computed over e
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import os
 import shutil
@@ -59,7 +60,9 @@ ROLES = ("test", "train", "both")
 #: the leaderboard's columns, in order
 LEADERBOARD_COLUMNS = ("controller", "scenario", "status", "max_R_n", "iae", "itae",
                        "rms_steady", "settling_time", "effort", "total_variation",
-                       "transmissions_per_s", "wall_s")
+                       "transmissions_per_s", "wall_s", "verdict")
+#: the oracle's verdicts of a benchmark's scenarios (``--feasibility``), in its directory
+VERDICTS = "feasibility.json"
 #: metrics ranked in leaderboard.md (all: smaller is better), with their units
 RANKED = {"iae": "m s", "itae": "m s²", "rms_steady": "m", "settling_time": "s",
           "max_R_n": "-", "effort": "(force)² s", "total_variation": "force",
@@ -267,9 +270,12 @@ def _check_manifest(out: Path, suite: Suite, overwrite: bool) -> None:
 
 def run_benchmark(suite: Suite | str, out: str | Path, *, workers: int | None = None,
                   dask: str | None = None, dask_timeout: float = 10.0, figures: bool = True,
-                  progress: bool = False, overwrite: bool = False) -> list[dict[str, Any]]:
+                  progress: bool = False, overwrite: bool = False,
+                  feasibility: bool = False) -> list[dict[str, Any]]:
     """Run (or resume) a suite's benchmark into ``out``; writes the leaderboard and figures and
-    returns its rows."""
+    returns its rows. ``feasibility``: decide each scenario (× quantizers) with the oracle
+    (:func:`usvtrack.studies.feasibility.cached_verdict`, cached per scenario) and show the
+    verdicts beside the leaderboard."""
     suite = suite if isinstance(suite, Suite) else load_suite(suite)
     out = Path(out)
     studies = [(sc, loads_study(study_text(suite, sc), suite.root))
@@ -284,6 +290,8 @@ def run_benchmark(suite: Suite | str, out: str | Path, *, workers: int | None = 
         _warm_up(study)
         run_study(study, out / "studies" / sc.name, workers=workers, dask=dask,
                   dask_timeout=dask_timeout, progress=progress)
+    if feasibility:
+        _decide(suite, out, progress)
     rows = leaderboard_rows(suite, out)
     _write_leaderboard(suite, rows, out)
     if figures:
@@ -291,6 +299,41 @@ def run_benchmark(suite: Suite | str, out: str | Path, *, workers: int | None = 
             print(f"benchmark {suite.name}: the overlay figures", file=sys.stderr, flush=True)
         _write_figures(suite, studies, out, workers if dask is None else None)
     return rows
+
+
+def _variants(suite: Suite):
+    """``(leaderboard name, scenario)`` of every benchmarked scenario × quantizers."""
+    many = len(suite.quantizers) > 1
+    for sc in suite.of_role("test"):
+        base = suite.base_of(sc).set_all(
+            list(sc.changes) + ([("simulation.T", suite.horizon)] if suite.horizon else []))
+        for label, ch in suite.quantizers.items():
+            yield (f"{sc.name}/{label}" if many else sc.name), base.set_all(list(ch))
+
+
+def _decide(suite: Suite, out: Path, progress: bool) -> None:
+    """The oracle's verdict of every scenario into ``out/feasibility.json``."""
+    from .feasibility import cached_verdict
+
+    verdicts = {}
+    todo = list(_variants(suite))
+    for i, (name, s) in enumerate(todo):
+        if progress:
+            print(f"benchmark {suite.name}: feasibility {i + 1}/{len(todo)} {name}",
+                  file=sys.stderr, flush=True)
+        doc = cached_verdict(s)
+        w = doc.get("witness") or {}
+        cert = doc.get("certificate")
+        verdicts[name] = {"verdict": doc["verdict"], "witness_max_R_n": w.get("max_R_n"),
+                          "certificate": cert["statement"] if cert else None,
+                          "horizon_s": doc["horizon_s"], "wall_s": doc["wall_s"]}
+    with atomic_file(out / VERDICTS) as tmp:
+        tmp.write_text(json.dumps(verdicts, indent=2) + "\n", encoding="utf-8")
+
+
+def _verdicts(out: Path) -> dict[str, dict[str, Any]]:
+    path = Path(out) / VERDICTS
+    return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
 
 
 def _row(controller: str, scenario: str, r: dict[str, Any]) -> dict[str, Any]:
@@ -304,7 +347,7 @@ def _row(controller: str, scenario: str, r: dict[str, Any]) -> dict[str, Any]:
             "effort": add("effort_u", "effort_r"),
             "total_variation": add("total_variation_u", "total_variation_r"),
             "transmissions_per_s": add("transmissions_per_s_u", "transmissions_per_s_r"),
-            "wall_s": r["wall_s"]}
+            "wall_s": r["wall_s"], "verdict": None}
 
 
 def leaderboard_rows(suite: Suite, out: str | Path) -> list[dict[str, Any]]:
@@ -318,7 +361,15 @@ def leaderboard_rows(suite: Suite, out: str | Path) -> list[dict[str, Any]]:
         for r in frame.to_dict("records"):
             name = f"{sc.name}/{r['quantizers']}" if many else sc.name
             rows.append(_row(r["controller"], name, {k: _none(v) for k, v in r.items()}))
+    verdicts = _verdicts(out)
+    for row in rows:
+        row["verdict"] = verdicts.get(row["scenario"], {}).get("verdict")
     return rows
+
+
+def _lost(r: dict[str, Any]) -> bool:
+    """The run did not keep the bound: it ended early, or went past it."""
+    return r["status"] != "ok" or r["max_R_n"] is None or r["max_R_n"] >= 1.0
 
 
 def _none(v: Any) -> Any:
@@ -364,25 +415,51 @@ def _ranked_table(rows: list[dict[str, Any]], metric: str) -> list[str]:
         vals = []
         for s in scen:
             r = cell.get((c, s))
-            vals.append("" if r is None else f"✗ {r['status']}" if r["status"] != "ok"
+            vals.append("" if r is None else _failed(r) if r["status"] != "ok"
                         else _fmt_cell(r[metric]))
         L.append(f"| {c} | {mean[c]:.2f} | " + " | ".join(vals) + " |")
     return L
 
 
+def _failed(r: dict[str, Any]) -> str:
+    """A cell of a run that ended early; ``†`` when the oracle proved its scenario feasible
+    (the loss is the law's)."""
+    return f"✗ {r['status']}" + ("†" if r.get("verdict") == "feasible" else "")
+
+
 def _success_table(rows: list[dict[str, Any]]) -> list[str]:
-    L = ["| controller | completed (ok) | ok and R_e < b1 throughout | cases |",
-         "|---|---|---|---|"]
+    decided = any(r.get("verdict") for r in rows)
+    L = ["| controller | completed (ok) | ok and R_e < b1 throughout | cases |"
+         + (" bound lost on a feasible scenario |" if decided else ""),
+         "|---|---|---|---|" + ("---|" if decided else "")]
     for c in dict.fromkeys(r["controller"] for r in rows):
         mine = [r for r in rows if r["controller"] == c]
         ok = [r for r in mine if r["status"] == "ok"]
         held = [r for r in ok if r["max_R_n"] is not None and r["max_R_n"] < 1.0]
+        lost = [r for r in mine if r.get("verdict") == "feasible" and _lost(r)]
         L.append(f"| {c} | {len(ok)} ({100 * len(ok) / len(mine):.0f} %) | {len(held)} "
-                 f"({100 * len(held) / len(mine):.0f} %) | {len(mine)} |")
+                 f"({100 * len(held) / len(mine):.0f} %) | {len(mine)} |"
+                 + (f" {len(lost)} |" if decided else ""))
     return L
 
 
-def _markdown(suite: Suite, rows: list[dict[str, Any]]) -> str:
+def _feasibility_table(out: Path) -> list[str]:
+    verdicts = _verdicts(out)
+    if not verdicts:
+        return []
+    L = ["", "## Feasibility", "",
+         "The oracle's verdict on each scenario (`usvtrack feasibility`, docs/feasibility.md): "
+         "`feasible` with the max R_n of a witness replayed through the simulator, "
+         "`infeasible` with its proof, or `undecided`. `†` in the tables below marks a run "
+         "that ended early on a feasible scenario: the law's failure, not the scenario's.", "",
+         "| scenario | verdict | witness max R_n | proof | horizon [s] |", "|---|---|---|---|---|"]
+    for name, v in verdicts.items():
+        L.append(f"| {name} | {v['verdict']} | {_fmt_cell(v['witness_max_R_n'])} | "
+                 f"{v['certificate'] or '–'} | {v['horizon_s']:g} |")
+    return L
+
+
+def _markdown(suite: Suite, rows: list[dict[str, Any]], out: Path | None = None) -> str:
     L = [f"# Benchmark: suite {suite.name}", "", suite.description, "",
          "Every metric over every control sample (`docs/metrics.md`); smaller is better. On "
          "each scenario the controllers are ranked by the metric among the runs that "
@@ -395,7 +472,8 @@ def _markdown(suite: Suite, rows: list[dict[str, Any]]) -> str:
                else "the component's defaults" + (" and the suite's settings" if len(ch) > 1
                                                   else ""))
         L.append(f"- `{label}`: {src}")
-    L += ["", "## Success", "", *_success_table(rows)]
+    L += [*(_feasibility_table(out) if out is not None else []),
+          "", "## Success", "", *_success_table(rows)]
     for metric, unit in RANKED.items():
         L += ["", f"## {metric} [{unit}]", "", *_ranked_table(rows, metric)]
     return "\n".join(L) + "\n"
@@ -415,7 +493,7 @@ def _write_leaderboard(suite: Suite, rows: list[dict[str, Any]], out: Path) -> N
         tmp.write_text(latex_table(rows, LEADERBOARD_COLUMNS,
                                    caption=f"Benchmark, suite {suite.name}"), encoding="utf-8")
     with atomic_file(out / "leaderboard.md") as tmp:
-        tmp.write_text(_markdown(suite, rows), encoding="utf-8")
+        tmp.write_text(_markdown(suite, rows, out), encoding="utf-8")
 
 
 #: the signals of the overlay figures of a benchmark (besides the trajectories)

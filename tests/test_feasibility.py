@@ -1,0 +1,194 @@
+"""The feasibility oracle (docs/feasibility.md): a witness only with a replay that keeps the
+bound, a proof only with a certificate whose numbers hold, undecided otherwise; the replay
+controller; bad input refused before anything is created."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+import usvtrack  # noqa: E402
+from usvtrack.cli import main  # noqa: E402
+from usvtrack.config import load_config, preset  # noqa: E402
+from usvtrack.core.params import ConfigError  # noqa: E402
+from usvtrack.studies.feasibility import (  # noqa: E402
+    check_options,
+    feasibility,
+    speed_envelope,
+)
+
+
+def _short(s, T):
+    return s.replace(simulation=s.simulation.replace(T=T))
+
+
+def test_the_replay_controller_sends_each_entry_on_its_interval_and_holds_the_last():
+    s = preset("cs2-circle").set_all([
+        ("controller.name", "replay"), ("controller.dt", 0.5),
+        ("controller.tau_u", [1.0, 2.0, 3.0]), ("controller.tau_r", [0.0, 0.1, 0.2]),
+        ("simulation.T", 2.0)])
+    r = usvtrack.simulate(s)
+    k = np.arange(len(r))  # sample k lies in [j dt, (j+1) dt) with j = k // 500 (Ts = 1 ms)
+    j = np.minimum(k // 500, 2)
+    np.testing.assert_array_equal(r["tau_u"], np.array([1.0, 2.0, 3.0])[j])
+    np.testing.assert_array_equal(r["tau_r"], np.array([0.0, 0.1, 0.2])[j])
+    assert r.status == "ok"
+
+
+def test_a_replay_table_must_be_whole():
+    s = preset("cs2-circle")
+    with pytest.raises(ConfigError, match=r"controller.tau_r = '2 entries': must have as many "
+                       r"entries as controller.tau_u \(3\)"):
+        s.set_all([("controller.name", "replay"), ("controller.tau_u", [1.0, 2.0, 3.0]),
+                   ("controller.tau_r", [0.0, 0.1])])
+    with pytest.raises(ConfigError, match=r"controller.tau_u\[1\]"):
+        s.set_all([("controller.name", "replay"), ("controller.tau_u", [1.0, math.nan]),
+                   ("controller.tau_r", [0.0, 0.1])])
+
+
+def test_the_speed_envelope_bounds_the_top_speed_and_every_run():
+    s = preset("cs2-circle")
+    env = speed_envelope(s, np.zeros(3), np.zeros((1, 2)))
+    # the steady top speed: X_u u + X_uu u^2 + X_uuu u^3 = the full surge force (closed form)
+    v = s.vessel
+    X_max = s.command_limits()[0]
+    roots = np.roots([v.X_uuu, v.X_uu, v.X_u, -X_max])
+    top = max(r.real for r in roots if abs(r.imag) < 1e-12)
+    assert top <= env["V_max"] <= 1.5 * top
+    for tau_r in (0.0, 0.7, -0.7):  # full ahead, straight and turning hard both ways
+        r = usvtrack.simulate(_short(s.set_all([
+            ("controller.name", "open-loop"), ("controller.tau_u", X_max),
+            ("controller.tau_r", tau_r), ("quantizer.u.kind", "none"),
+            ("quantizer.r.kind", "none")]), 60.0), log_every=100)
+        c, sn = np.cos(r["psi"]), np.sin(r["psi"])
+        speed = np.hypot(r["u"] * c - r["v"] * sn, r["u"] * sn + r["v"] * c)
+        assert speed.max() < env["V_max"]
+        if tau_r == 0.0:  # straight ahead, it settles at the closed-form top speed
+            assert speed[-1] == pytest.approx(top, rel=1e-3)
+
+
+def _line(speed):
+    return preset("cs2-circle").set_all([
+        ("reference.kind", "line"), ("reference.U", speed), ("reference.x0", 1.0),
+        ("initial.x", 0.0), ("initial.y", 0.0), ("performance.b0", 2.0),
+        ("performance.b_inf", 0.1)])
+
+
+def test_a_reference_faster_than_the_vessel_is_proven_infeasible(tmp_path):
+    s = _short(_line(3.0), 30.0)
+    doc = feasibility(s, tmp_path)
+    assert doc["verdict"] == "infeasible"
+    cert = doc["certificate"]
+    assert cert["kind"] == "speed-envelope"
+    # the certificate's own inequality, and the line's closed form |p_d(t) − p(0)| = x_d(0) + U t
+    assert cert["distance"] - cert["reach"] > cert["b1"]
+    x_d0 = s.eta_d0[0]
+    assert cert["distance"] == pytest.approx(abs(x_d0 + 3.0 * cert["t"]), rel=1e-9)
+    assert cert["reach"] == pytest.approx(doc["speed_envelope"]["V_max"] * cert["t"])
+    b1 = (s.performance.b0 - s.performance.b_inf) * math.exp(-s.performance.l * cert["t"]) \
+        + s.performance.b_inf
+    assert cert["b1"] == pytest.approx(b1, rel=1e-12)
+    assert doc["witness"] is None and not (tmp_path / "witness.toml").exists()
+    assert json.loads((tmp_path / "feasibility.json").read_text())["verdict"] == "infeasible"
+
+
+def test_a_reference_the_vessel_cannot_hold_but_no_proof_covers_is_undecided(tmp_path):
+    # 1.1 m/s: above CyberShip II's steady top speed (1.0 m/s), below its envelope (~1.17)
+    s = _short(_line(1.1), 40.0)
+    doc = feasibility(s, tmp_path, rounds=1, grid=1.0)
+    assert doc["certificate"] is None
+    assert doc["verdict"] == "undecided"
+    assert doc["witness"]["max_R_n"] >= 1.0
+    assert not (tmp_path / "witness.toml").exists()
+
+
+def test_a_feasible_scenario_has_a_witness_that_runs_alone(tmp_path, capsys):
+    out = tmp_path / "feas"
+    assert main(["feasibility", "cs2-circle", "--horizon", "20", "--out", str(out),
+                 "--no-progress"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("cs2-circle: feasible over 20 s — the witness keeps max R_n = ")
+    assert "\n" not in line
+    doc = json.loads((out / "feasibility.json").read_text())
+    assert doc["verdict"] == "feasible"
+    assert {"verdict", "certificate", "witness", "solver", "grid_s", "horizon_s", "wall_s",
+            "approximations"} <= set(doc)
+    assert any("quantizer.u = 'hlq'" in a for a in doc["approximations"])
+    # the witness on its own: a scenario file any user can run, the same run to the bit
+    ws = load_config(out / "witness.toml")
+    assert ws.controller_name == "replay"
+    assert ws.simulation.T == 20.0
+    r = usvtrack.simulate(ws)
+    assert r.status == "ok"
+    assert r.summary["max_R_n"] == doc["witness"]["max_R_n"] < 1.0
+    # the same chain as the scenario: only the controller and the horizon differ
+    base = preset("cs2-circle")
+    for slot in ("vessel", "reference", "quantizer_u", "quantizer_r", "thruster", "actuator",
+                 "disturbance", "initial", "performance"):
+        assert getattr(ws, slot) == getattr(base, slot), slot
+
+
+@pytest.mark.parametrize(("args", "field"), [
+    (["--grid", "0.003"], "--grid = 0.003: must be a multiple of 8 Ts"),
+    (["--grid", "0.0035"], "--grid = 0.0035: must be a positive multiple of simulation.Ts"),
+    (["--horizon", "0.0005"], "--horizon = 0.0005: must be a positive multiple"),
+    (["--margin", "1.5"], "argument --margin: must be a number >= 0 and < 1"),
+    (["--horizon", "-3"], "argument --horizon: must be a number > 0"),
+])
+def test_bad_input_is_one_line_and_creates_nothing(tmp_path, capsys, args, field):
+    out = tmp_path / "never"
+    try:
+        code = main(["feasibility", "cs2-circle", "--out", str(out), *args])
+    except SystemExit as exc:  # argparse's own checks
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert field in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_the_default_grid_has_at_most_300_intervals_on_whole_substeps():
+    s = preset("cs2-circle")
+    horizon, grid, N = check_options(s, None, None)
+    assert horizon == 300.0 and N <= 300
+    assert round(grid / 0.008) * 0.008 == pytest.approx(grid)
+    assert N * grid >= horizon
+
+
+def test_the_benchmark_shows_each_scenarios_verdict_and_whose_failure_a_loss_is(tmp_path):
+    from usvtrack.studies.benchmark import run_benchmark
+
+    suite = tmp_path / "tiny.toml"
+    suite.write_text('''[suite]
+name = "tiny"
+description = "The paper's law on CyberShip II's circle, 40 s, unquantized."
+horizon = 40.0
+
+[controllers.paper]
+"controller.name" = "paper"
+
+[quantizers.none]
+"quantizer.u.kind" = "none"
+"quantizer.r.kind" = "none"
+
+[[scenarios]]
+name = "cs2-circle"
+base = "cs2-circle"
+''')
+    rows = run_benchmark(suite, tmp_path / "out", workers=1, figures=False, feasibility=True)
+    (row,) = rows
+    doc = json.loads((tmp_path / "out" / "feasibility.json").read_text())
+    assert doc["cs2-circle"]["verdict"] == row["verdict"] == "feasible"
+    assert doc["cs2-circle"]["witness_max_R_n"] < 1.0
+    md = (tmp_path / "out" / "leaderboard.md").read_text()
+    assert "## Feasibility" in md and "| cs2-circle | feasible |" in md
+    # the paper's law with its published gains saturates CyberShip II's propellers
+    assert row["status"] == "saturated"
+    assert "✗ saturated†" in md
+    assert "| paper | 0 (0 %) | 0 (0 %) | 1 | 1 |" in md
