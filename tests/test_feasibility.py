@@ -89,7 +89,7 @@ def test_a_reference_faster_than_the_vessel_is_proven_infeasible(tmp_path):
     assert cert["distance"] - cert["reach"] > cert["b1"]
     x_d0 = s.eta_d0[0]
     assert cert["distance"] == pytest.approx(abs(x_d0 + 3.0 * cert["t"]), rel=1e-9)
-    assert cert["reach"] == pytest.approx(doc["speed_envelope"]["V_max"] * cert["t"])
+    assert cert["reach"] <= doc["speed_envelope"]["V_max"] * cert["t"]
     b1 = (s.performance.b0 - s.performance.b_inf) * math.exp(-s.performance.l * cert["t"]) \
         + s.performance.b_inf
     assert cert["b1"] == pytest.approx(b1, rel=1e-12)
@@ -97,10 +97,35 @@ def test_a_reference_faster_than_the_vessel_is_proven_infeasible(tmp_path):
     assert json.loads((tmp_path / "feasibility.json").read_text())["verdict"] == "infeasible"
 
 
-def test_a_reference_the_vessel_cannot_hold_but_no_proof_covers_is_undecided(tmp_path):
-    # 1.1 m/s: above CyberShip II's steady top speed (1.0 m/s), below its envelope (~1.17)
+def test_the_time_to_gather_speed_proves_what_top_speed_alone_does_not(tmp_path):
+    # 1.1 m/s: above CyberShip II's steady top speed (1.0 m/s), below its envelope V_max
+    # (1.14): V_max t never falls behind the reference, but from rest the vessel gains energy
+    # at most at P_max, and the distance it loses while it gathers speed is not made up
     s = _short(_line(1.1), 40.0)
-    doc = feasibility(s, tmp_path, rounds=1, grid=1.0)
+    doc = feasibility(s, tmp_path)
+    env, cert = doc["speed_envelope"], doc["certificate"]
+    assert 1.0 < 1.1 < env["V_max"]
+    assert doc["verdict"] == "infeasible"
+    assert cert["distance"] - cert["reach"] > cert["b1"]
+    assert cert["distance"] - env["V_max"] * cert["t"] < cert["b1"]  # top speed alone: no proof
+    # the reach is the integral of the speed bound sqrt(2 min(E_max, P_max t)/lambda) from rest
+    t = cert["t"]
+    t_sat = env["E_max"] / env["P_max"]
+    V = math.sqrt(2.0 * env["E_max"] / env["lambda_uv"])
+    exact = V * (2.0 / 3.0 * t_sat + (t - t_sat)) if t > t_sat else V * 2 / 3 * t**1.5 / t_sat**0.5
+    # the right Riemann sum of a rising speed bounds its integral from above, by at most one
+    # step of the largest speed (the world's step: half a substep, grid / 8)
+    assert exact <= cert["reach"] <= exact + V * doc["grid_s"] / 8
+
+
+def test_a_turn_the_vessel_cannot_make_but_no_proof_covers_is_undecided(tmp_path):
+    # a 0.5 m circle at 0.6 m/s (1.2 rad/s) to 5 cm: slower than the vessel can go, tighter
+    # than it can turn; the speed envelope says nothing about turning
+    s = _short(preset("cs2-circle").set_all([
+        ("reference.R", 0.5), ("reference.U", 0.6), ("reference.yc", 0.5),
+        ("initial.x", 0.0), ("initial.y", 0.0), ("performance.b0", 0.5),
+        ("performance.b_inf", 0.05), ("performance.l", 1.0)]), 12.0)
+    doc = feasibility(s, tmp_path, rounds=1, grid=0.4)
     assert doc["certificate"] is None
     assert doc["verdict"] == "undecided"
     assert doc["witness"]["max_R_n"] >= 1.0

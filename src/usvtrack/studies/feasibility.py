@@ -9,9 +9,10 @@ verdicts, each with its evidence:
   ``replay`` controller. Only the replay decides: the verdict is ``feasible`` if the replay
   ends ``ok`` with ``max R_n < 1``. ``DIR/witness.toml`` is that scenario, runnable alone.
 * ``infeasible`` — a **proof** that no admissible input keeps the bound: the speed-envelope
-  certificate (:func:`speed_envelope`, :func:`certificate`): the vessel cannot be faster over
-  ground than ``V_max``, and the reference leaves the start faster than ``V_max`` plus the
-  bound, ``|p_d(t) − p(0)| − V_max t > b1(t)`` at some ``t``.
+  certificate (:func:`speed_envelope`, :func:`reach`, :func:`certificate`): the vessel cannot
+  be faster over ground than ``V_max`` nor gather speed faster than its net power allows, and
+  the reference gets away from the start by more than that plus the bound,
+  ``|p_d(t) − p(0)| − reach(t) > b1(t)`` at some ``t``.
 * ``undecided`` — neither: the optimiser found no input whose replay keeps the bound, and no
   certificate applies.
 
@@ -42,7 +43,7 @@ import numpy as np
 
 from ..core.params import ConfigError
 
-__all__ = ["World", "world", "speed_envelope", "certificate", "solve", "replay_scenario",
+__all__ = ["World", "world", "speed_envelope", "reach", "certificate", "solve", "replay_scenario",
            "feasibility", "check_options", "verdict_key", "cached_verdict", "MARGIN",
            "INTERVALS", "SUBSTEPS", "ROUNDS"]
 
@@ -161,19 +162,23 @@ def _fibonacci(n: int) -> np.ndarray:
 
 
 def speed_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray) -> dict[str, Any]:
-    """The largest speed over ground the vessel can reach from its initial state, with its
-    forces inside their limits, the disturbance's at most ``tau_w_max`` per axis and a
-    constant earth-frame ``current``.
+    """How fast the vessel can be over ground, at most, from its initial state, with its forces
+    inside their limits, the disturbance's at most ``tau_w_max`` per axis and a constant
+    earth-frame ``current``: the largest speed ``V_max``, and how soon it can get there.
 
     With ``E = ½ ν_rᵀ M ν_r`` and ``C`` skew-symmetric, ``Ė = ν_rᵀ τ − P_d(ν_r)`` where
     ``P_d(ν) = νᵀ D(ν) ν = −νᵀ M ν̇(ν, τ = 0)`` is the power the damping dissipates, read from
-    the model itself. Wherever ``P_d(ν) > P_in(ν) = Σ_i |ν_i| F_i`` (``F_i`` the largest force
-    on axis i, the thrusters' and the disturbance's), E decreases; so E never exceeds
-    ``max(E(0), E*)``, ``E*`` the largest E on ``{P_d ≤ P_in}``, found along
-    :data:`DIRECTIONS` rays. The speed over ground is then at most ``√(2E/λ) + |V_c|``, λ the
-    least eigenvalue of the (u, v) block of M with r eliminated. The result is raised by
-    :data:`ENVELOPE_SAFETY` (the rays sample the set). None where a force has no limit or the
-    current varies: the argument needs both."""
+    the model itself, and ``ν_rᵀ τ ≤ P_in(ν_r) = Σ_i |ν_i| F_i`` (``F_i`` the largest force on
+    axis i, the thrusters' and the disturbance's). So
+
+    * wherever ``P_d > P_in``, E decreases: E never exceeds ``E_max = max(E(0), E*)``, ``E*``
+      the largest E on ``{P_d ≤ P_in}``;
+    * everywhere ``Ė ≤ P_max = max_ν (P_in − P_d)``: ``E(t) ≤ E(0) + P_max t``.
+
+    Both are found along :data:`DIRECTIONS` rays and raised by :data:`ENVELOPE_SAFETY` (the
+    rays sample the space). The speed over ground is at most ``√(2E/λ) + |V_c|``, λ the least
+    eigenvalue of the (u, v) block of M with r eliminated. None where a force has no limit or
+    the current varies: the argument needs both."""
     from ..models.symbolic import allocation_of, vessel_function
 
     V = scenario.component("vessel")
@@ -183,36 +188,39 @@ def speed_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray) ->
         return {"V_max": None, "why": "a command has no limit"}
     if np.ptp(current, axis=0).max() > 1e-12:
         return {"V_max": None, "why": "the current varies in time"}
-    G, A, lo, hi, _ = allocation_of(scenario.component("thruster"), scenario.thruster)
+    G, *_ = allocation_of(scenario.component("thruster"), scenario.thruster)
     F = np.abs(G) @ np.array(lim, dtype=float) + np.asarray(tau_w_max, dtype=float)
     f = vessel_function(V, scenario.vessel)
     L = float(getattr(V, "length", 1.0) or 1.0)
 
-    def dissipated(nu: np.ndarray) -> np.ndarray:  # nu: (3, k)
+    def net(nu: np.ndarray) -> np.ndarray:  # P_in − P_d of each column of nu (3, k)
         k = nu.shape[1]
         x = np.vstack([np.zeros((3, k)), nu])
-        nudot = np.asarray(f.map(k)(x, np.zeros((3, k)), np.zeros((2, k))))[3:]
-        return -np.einsum("ik,ij,jk->k", nu, M, nudot)
+        nudot = np.asarray(f(x, np.zeros((3, k)), np.zeros((2, k))))[3:]
+        return np.abs(nu).T @ F + np.einsum("ik,ij,jk->k", nu, M, nudot)
 
     dirs = _fibonacci(DIRECTIONS) * np.array([1.0, 1.0, 1.0 / L])
     dirs /= np.linalg.norm(dirs * np.array([1.0, 1.0, L]), axis=1)[:, None]
     s = np.geomspace(1e-4, 1e4, 161)
-    E_star = 0.0
-    for d in dirs:
-        nu = d[:, None] * s[None, :]
-        inside = dissipated(nu) <= s * (np.abs(d) @ F)
-        if not inside.any():
-            continue
-        j = int(np.nonzero(inside)[0][-1])
-        a, b = s[j], s[min(j + 1, len(s) - 1)]
-        for _ in range(40):  # bisect the last crossing
-            m = 0.5 * (a + b)
-            if dissipated((d * m)[:, None])[0] <= m * (np.abs(d) @ F):
-                a = m
-            else:
-                b = m
-        nu_b = d * b
-        E_star = max(E_star, 0.5 * nu_b @ M @ nu_b)
+    n, k = len(dirs), len(s)
+    g = net((dirs[:, :, None] * s[None, None, :]).transpose(1, 0, 2).reshape(3, -1))
+    g = g.reshape(n, k)
+    # the largest net power along each ray, refined between the best point's neighbours
+    j = np.argmax(g, axis=1)
+    fine = np.linspace(s[np.maximum(j - 1, 0)], s[np.minimum(j + 1, k - 1)], 65, axis=1)
+    P_max = float(np.max(net((dirs[:, :, None] * fine[:, None, :]).transpose(1, 0, 2)
+                             .reshape(3, -1))))
+    # the last crossing of P_d = P_in along each ray that has one, bisected 40 times
+    has = (g >= 0.0).any(axis=1)
+    last = k - 1 - np.argmax((g >= 0.0)[:, ::-1], axis=1)
+    a, b = s[last], s[np.minimum(last + 1, k - 1)]
+    for _ in range(40):
+        m = 0.5 * (a + b)
+        up = net((dirs * m[:, None]).T) >= 0.0
+        a, b = np.where(up, m, a), np.where(up, b, m)
+    nu_b = dirs * b[:, None]
+    E = 0.5 * np.einsum("ni,ij,nj->n", nu_b, M, nu_b)
+    E_star = float(np.max(E[has])) if has.any() else 0.0
     x0 = scenario.initial
     c, sn = math.cos(x0.psi), math.sin(x0.psi)
     uc, vc = c * current[0, 0] + sn * current[0, 1], c * current[0, 1] - sn * current[0, 0]
@@ -220,31 +228,41 @@ def speed_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray) ->
     E0 = 0.5 * nu0 @ M @ nu0
     S = M[:2, :2] - np.outer(M[:2, 2], M[2, :2]) / M[2, 2]
     lam = float(np.linalg.eigvalsh(S)[0])
-    E = max(E0, E_star)
-    V_max = ENVELOPE_SAFETY * (math.sqrt(2.0 * E / lam) + float(np.hypot(*current[0])))
-    return {"V_max": V_max, "E_star": E_star, "E0": E0, "lambda_uv": lam,
-            "F_max": F.tolist(), "current": float(np.hypot(*current[0])),
-            "directions": DIRECTIONS, "safety": ENVELOPE_SAFETY}
+    E_max = ENVELOPE_SAFETY * max(E0, E_star)
+    Vc = float(np.hypot(*current[0]))
+    return {"V_max": math.sqrt(2.0 * E_max / lam) + Vc, "E_max": E_max, "E_star": E_star,
+            "E0": E0, "P_max": ENVELOPE_SAFETY * P_max, "lambda_uv": lam, "F_max": F.tolist(),
+            "current": Vc, "directions": DIRECTIONS, "safety": ENVELOPE_SAFETY}
+
+
+def reach(env: dict[str, Any], t: np.ndarray) -> np.ndarray:
+    """The largest distance over ground the vessel can have covered by each time of ``t`` (from
+    0, increasing): the right Riemann sum of the speed bound ``√(2 min(E_max, E0 + P_max t)/λ)
+    + |V_c|`` (:func:`speed_envelope`), which never decreases, so the sum bounds its integral
+    from above."""
+    E = np.minimum(env["E_max"], env["E0"] + env["P_max"] * t)
+    speed = np.sqrt(2.0 * E / env["lambda_uv"]) + env["current"]
+    return np.concatenate([[0.0], np.cumsum(speed[1:] * np.diff(t))])
 
 
 def certificate(scenario: Any, w: World, env: dict[str, Any]) -> dict[str, Any] | None:
     """The speed-envelope certificate: the first sampled ``t`` with ``|p_d(t) − p(0)| −
-    V_max t > b1(t)`` (then no admissible input keeps ``R_e < b1`` at t), or None."""
+    reach(t) > b1(t)`` (then no admissible input keeps ``R_e < b1`` at t), or None."""
     if env.get("V_max") is None:
         return None
     x0 = scenario.initial
-    gap = np.hypot(w.x_d - x0.x, w.y_d - x0.y) - env["V_max"] * w.t - w.b1
+    covered = reach(env, w.t)
+    gap = np.hypot(w.x_d - x0.x, w.y_d - x0.y) - covered - w.b1
     hit = np.nonzero(gap > 0.0)[0]
     if len(hit) == 0:
         return None
     i = int(hit[0])
     dist = float(np.hypot(w.x_d[i] - x0.x, w.y_d[i] - x0.y))
-    reach = float(env["V_max"] * w.t[i])
     return {"kind": "speed-envelope", "t": float(w.t[i]), "distance": dist,
-            "V_max": env["V_max"], "reach": reach, "b1": float(w.b1[i]),
+            "V_max": env["V_max"], "reach": float(covered[i]), "b1": float(w.b1[i]),
             "statement": (f"at t = {w.t[i]:g} s the reference is {dist:.6g} from p(0), the "
-                          f"vessel at most V_max t = {reach:.6g}, short by more than b1(t) = "
-                          f"{w.b1[i]:.6g}")}
+                          f"vessel at most {covered[i]:.6g} (its speed bound's integral), "
+                          f"short by more than b1(t) = {w.b1[i]:.6g}")}
 
 
 # --- the optimal-control problem ---------------------------------------------------------------
