@@ -116,6 +116,33 @@ def test_ctrl_c_during_a_run_leaves_nothing_half_written(tmp_path, delay):
     _no_partials(tmp_path)
 
 
+def test_an_interrupt_inside_a_destructor_adds_no_message(capsys):
+    """A Ctrl-C delivered while a library's ``__del__`` runs (seen once in a cold suite:
+    "Exception ignored in: ... Forward.__del__" before the interrupt line) is silenced; any
+    other error in a destructor still prints."""
+    from usvtrack.cli import _quiet_interrupt
+
+    class Dies:
+        def __init__(self, exc):
+            self.exc = exc
+
+        def __del__(self):
+            raise self.exc
+
+    before = sys.unraisablehook
+    sys.unraisablehook = _quiet_interrupt
+    try:
+        d = Dies(KeyboardInterrupt())
+        del d  # CPython runs __del__ now; what it raises goes to the hook
+        assert capsys.readouterr().err == ""
+        d = Dies(ValueError("a real bug"))
+        del d
+        err = capsys.readouterr().err
+    finally:
+        sys.unraisablehook = before
+    assert "Exception ignored in" in err and "ValueError: a real bug" in err
+
+
 def _finished_some(out) -> bool:
     """Whether the study's store exists and holds a finished case (read while it is written)."""
     if not (out / STORE).exists():

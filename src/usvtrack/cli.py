@@ -347,10 +347,20 @@ def _on_sigterm(signum, frame) -> None:
 _kept = ["nothing was written"]
 
 
+def _quiet_interrupt(unraisable) -> None:
+    """``sys.unraisablehook`` of the command: a Ctrl-C that lands inside a destructor (a
+    library's ``__del__`` run while the stack unwinds) is not one more message — the one
+    interrupt line says what happened; any other unraisable error prints as Python prints it."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt):
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``usvtrack`` command; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    hook, sys.unraisablehook = sys.unraisablehook, _quiet_interrupt
     try:
         if len(argv) >= 2 and argv[0] == "sweep" and argv[1] in ("rerun", "export", "report"):
             args = _sweep_parser(argv[1]).parse_args(argv[2:])
@@ -377,6 +387,7 @@ def main(argv: list[str] | None = None) -> int:
         return 143
     finally:
         signal.signal(signal.SIGTERM, previous)
+        sys.unraisablehook = hook
 
 
 def entry() -> None:
