@@ -569,13 +569,10 @@ def _run(args: argparse.Namespace, cfg) -> int:
 
 def _feasibility(args: argparse.Namespace, cfg) -> int:
     """``usvtrack feasibility``: every input checked before DIR is created; one verdict line."""
-    from .models.symbolic import allocation_of, vessel_function
     from .studies.feasibility import check_options, feasibility
 
     scenario = cfg.load_config(args.config)
     check_options(scenario, args.horizon, args.grid, args.margin)
-    vessel_function(scenario.component("vessel"), scenario.vessel)
-    allocation_of(scenario.component("thruster"), scenario.thruster)
     check_out(args.out, args.overwrite)
     echo = None if args.no_progress else (lambda s: print(f"  {s}", file=sys.stderr, flush=True))
     with atomic_dir(args.out, args.overwrite) as tmp:
@@ -671,13 +668,11 @@ def _benchmark(args: argparse.Namespace) -> int:
     ok = sum(r["status"] == "ok" for r in rows)
     print(f"{len(rows)} runs ({ok} ok); leaderboard: {Path(args.out) / 'leaderboard.md'}")
     if args.feasibility:
-        from .studies.benchmark import VERDICTS, _verdicts
+        from .studies.benchmark import VERDICTS, lost_bound, verdicts_of
 
-        verdicts = _verdicts(Path(args.out))
-        for name, v in verdicts.items():
+        for name, v in verdicts_of(args.out).items():
             lost = [r["controller"] for r in rows if r["scenario"] == name
-                    and v["verdict"] == "feasible"
-                    and (r["status"] != "ok" or (r["max_R_n"] or 0.0) >= 1.0)]
+                    and v["verdict"] == "feasible" and lost_bound(r)]
             print(f"  {name}: {v['verdict']}" + (f" (lost by: {', '.join(lost)})" if lost
                                                  else ""))
         print(f"verdicts: {Path(args.out) / VERDICTS}")

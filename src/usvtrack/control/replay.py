@@ -9,7 +9,6 @@ replay through usvtrack's actuator, quantizers, link and thrusters.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,21 +16,21 @@ import numpy as np
 
 from ..core.component import REGISTRIES, Controller
 from ..core.jit import kernel
-from ..core.params import ConfigError, Params, param
+from ..core.params import ConfigError, Params, check_number, param
 from ..core.status import D_NONE, OK
 
 __all__ = ["ReplayParams", "Replay"]
 
 
-def _numbers(values: Any, path: str) -> tuple[float, ...]:
-    if isinstance(values, (str, bytes)) or not hasattr(values, "__len__") or len(values) == 0:
-        raise ConfigError(path, values, "must be a list of at least one finite number")
-    out = []
-    for j, x in enumerate(values):
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-            raise ConfigError(f"{path}[{j}]", x, "must be a finite number")
-        out.append(float(x))
-    return tuple(out)
+#: an entry of the table: any finite number (the metadata :func:`check_number` reads)
+_ENTRY = dict(kind=float, lo=None, hi=None, lo_open=False, hi_open=False, allow_inf=False)
+
+
+def _numbers(values: tuple, path: str) -> tuple[float, ...]:
+    """A table column (a list already: :class:`Params` checked it) as floats."""
+    if len(values) == 0:
+        raise ConfigError(path, list(values), "must be a list of at least one finite number")
+    return tuple(check_number(f"{path}[{j}]", x, _ENTRY) for j, x in enumerate(values))
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ CasADi (``pip install usvtrack[optimal]``) is imported when a function here is f
 
 from __future__ import annotations
 
+import functools
 import math
 import types
 from typing import Any
@@ -48,22 +49,21 @@ def casadi():
     return ca
 
 
-def _namespaces(ca) -> tuple[dict[int, Any], types.ModuleType, types.ModuleType]:
-    """What a kernel's names become on symbols: the vmath leaves by identity, a ``vmath`` and a
-    ``math`` module of CasADi's functions."""
+@functools.cache
+def _namespaces() -> tuple[dict[int, Any], types.ModuleType]:
+    """What a kernel's names become on symbols (made once): the vmath leaves by identity, and
+    one module of CasADi's functions that stands for both ``vmath`` and ``math``."""
+    ca = casadi()
     fns = {"sqrt": ca.sqrt, "exp": ca.exp, "log": ca.log, "sin": ca.sin, "cos": ca.cos,
            "tan": ca.tan, "atan2": ca.atan2, "hypot": lambda x, y: ca.sqrt(x * x + y * y),
            "cos_sin": lambda x: (ca.cos(x), ca.sin(x)), "fabs": ca.fabs, "tanh": ca.tanh,
-           "atan": ca.atan, "pi": math.pi, "inf": math.inf, "copysign": None}
+           "atan": ca.atan, "pi": math.pi, "inf": math.inf}
     leaves = {id(getattr(vmath, n)): f for n, f in fns.items()
-              if f is not None and callable(f) and hasattr(vmath, n)}
-    vm = types.ModuleType("usvtrack.core.vmath (symbolic)")
-    mm = types.ModuleType("math (symbolic)")
+              if callable(f) and hasattr(vmath, n)}
+    ns = types.ModuleType("vmath and math (symbolic)")
     for n, f in fns.items():
-        if f is not None:
-            setattr(vm, n, f)
-            setattr(mm, n, f)
-    return leaves, vm, mm
+        setattr(ns, n, f)
+    return leaves, ns
 
 
 _SYM: dict[int, Any] = {}
@@ -85,7 +85,7 @@ def symbolic_twin(d):
     object) with its kernels, vmath leaves, ``math`` and ``abs``/``min``/``max`` swapped for
     symbolic ones (module docstring). ``d`` itself if it is not a kernel."""
     ca = casadi()
-    leaves, vm, mm = _namespaces(ca)
+    leaves, ns = _namespaces()
     if id(d) in leaves:
         return leaves[id(d)]
     if id(d) not in _ALL or id(d) in _STANDINS:
@@ -97,10 +97,8 @@ def symbolic_twin(d):
                 return leaves[id(v)]
             if id(v) in _ALL:
                 return symbolic_twin(v)
-            if v is vmath:
-                return vm
-            if v is math:
-                return mm
+            if v is vmath or v is math:
+                return ns
             if isinstance(v, types.ModuleType) and v.__name__.startswith("usvtrack."):
                 return _View(v, swap)  # a kernel called through its module's attribute
             return v

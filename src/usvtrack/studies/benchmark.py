@@ -291,7 +291,7 @@ def run_benchmark(suite: Suite | str, out: str | Path, *, workers: int | None = 
         run_study(study, out / "studies" / sc.name, workers=workers, dask=dask,
                   dask_timeout=dask_timeout, progress=progress)
     if feasibility:
-        _decide(suite, out, progress)
+        _decide(suite, studies, out, progress)
     rows = leaderboard_rows(suite, out)
     _write_leaderboard(suite, rows, out)
     if figures:
@@ -301,22 +301,31 @@ def run_benchmark(suite: Suite | str, out: str | Path, *, workers: int | None = 
     return rows
 
 
-def _variants(suite: Suite):
-    """``(leaderboard name, scenario)`` of every benchmarked scenario × quantizers."""
-    many = len(suite.quantizers) > 1
-    for sc in suite.of_role("test"):
-        base = suite.base_of(sc).set_all(
-            list(sc.changes) + ([("simulation.T", suite.horizon)] if suite.horizon else []))
-        for label, ch in suite.quantizers.items():
-            yield (f"{sc.name}/{label}" if many else sc.name), base.set_all(list(ch))
+def _board_name(suite: Suite, scenario: str, quantizers: str) -> str:
+    """A leaderboard's scenario column: the scenario, with its quantizers when a suite has
+    several."""
+    return f"{scenario}/{quantizers}" if len(suite.quantizers) > 1 else scenario
 
 
-def _decide(suite: Suite, out: Path, progress: bool) -> None:
+def _variants(suite: Suite, studies):
+    """``(leaderboard name, scenario)`` of every benchmarked scenario × quantizers: the first
+    case of each quantizer setting of its study (the controllers' cases differ in the law
+    alone, which a verdict does not depend on)."""
+    for sc, study in studies:
+        seen = set()
+        for k in range(study.n_cases):
+            s, values, _ = study.case(k)
+            if values["quantizers"] not in seen:
+                seen.add(values["quantizers"])
+                yield _board_name(suite, sc.name, values["quantizers"]), s
+
+
+def _decide(suite: Suite, studies, out: Path, progress: bool) -> None:
     """The oracle's verdict of every scenario into ``out/feasibility.json``."""
     from .feasibility import cached_verdict
 
     verdicts = {}
-    todo = list(_variants(suite))
+    todo = list(_variants(suite, studies))
     for i, (name, s) in enumerate(todo):
         if progress:
             print(f"benchmark {suite.name}: feasibility {i + 1}/{len(todo)} {name}",
@@ -331,7 +340,8 @@ def _decide(suite: Suite, out: Path, progress: bool) -> None:
         tmp.write_text(json.dumps(verdicts, indent=2) + "\n", encoding="utf-8")
 
 
-def _verdicts(out: Path) -> dict[str, dict[str, Any]]:
+def verdicts_of(out: str | Path) -> dict[str, dict[str, Any]]:
+    """The verdicts a benchmark with ``feasibility`` wrote into ``out`` (empty without)."""
     path = Path(out) / VERDICTS
     return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else {}
 
@@ -354,21 +364,20 @@ def leaderboard_rows(suite: Suite, out: str | Path) -> list[dict[str, Any]]:
     """One row per controller and scenario (scenario × quantizer when a suite has several),
     read from the stores."""
     rows = []
-    many = len(suite.quantizers) > 1
     for sc in suite.of_role("test"):
         with open_store(Path(out) / "studies" / sc.name) as store:
             frame = store.frame()
         for r in frame.to_dict("records"):
-            name = f"{sc.name}/{r['quantizers']}" if many else sc.name
+            name = _board_name(suite, sc.name, r["quantizers"])
             rows.append(_row(r["controller"], name, {k: _none(v) for k, v in r.items()}))
-    verdicts = _verdicts(out)
+    verdicts = verdicts_of(out)
     for row in rows:
         row["verdict"] = verdicts.get(row["scenario"], {}).get("verdict")
     return rows
 
 
-def _lost(r: dict[str, Any]) -> bool:
-    """The run did not keep the bound: it ended early, or went past it."""
+def lost_bound(r: dict[str, Any]) -> bool:
+    """A leaderboard row's run did not keep the bound: it ended early, or went past it."""
     return r["status"] != "ok" or r["max_R_n"] is None or r["max_R_n"] >= 1.0
 
 
@@ -435,8 +444,8 @@ def _success_table(rows: list[dict[str, Any]]) -> list[str]:
     for c in dict.fromkeys(r["controller"] for r in rows):
         mine = [r for r in rows if r["controller"] == c]
         ok = [r for r in mine if r["status"] == "ok"]
-        held = [r for r in ok if r["max_R_n"] is not None and r["max_R_n"] < 1.0]
-        lost = [r for r in mine if r.get("verdict") == "feasible" and _lost(r)]
+        held = [r for r in mine if not lost_bound(r)]
+        lost = [r for r in mine if r.get("verdict") == "feasible" and lost_bound(r)]
         L.append(f"| {c} | {len(ok)} ({100 * len(ok) / len(mine):.0f} %) | {len(held)} "
                  f"({100 * len(held) / len(mine):.0f} %) | {len(mine)} |"
                  + (f" {len(lost)} |" if decided else ""))
@@ -444,7 +453,7 @@ def _success_table(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def _feasibility_table(out: Path) -> list[str]:
-    verdicts = _verdicts(out)
+    verdicts = verdicts_of(out)
     if not verdicts:
         return []
     L = ["", "## Feasibility", "",

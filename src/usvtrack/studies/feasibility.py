@@ -66,11 +66,10 @@ TRACK_SHARE = 0.05
 #: IPOPT's options (https://coin-or.github.io/Ipopt/OPTIONS.html)
 IPOPT = {"max_iter": 500, "print_level": 0, "sb": "yes", "tol": 1e-6, "acceptable_tol": 1e-4,
          "mu_strategy": "adaptive"}
-#: expand the NLP into one SX graph (faster evaluation) or keep the map of intervals (MX)
-EXPAND = True
 #: directions of the speed-envelope search (a Fibonacci sphere)
 DIRECTIONS = 4000
-#: the found V_max is raised by this factor: the search samples directions
+#: the envelope's largest energy and net power are raised by this factor: the search samples
+#: directions (:func:`speed_envelope`)
 ENVELOPE_SAFETY = 1.05
 
 
@@ -100,9 +99,14 @@ def _samples(scenario: Any, seconds: float, what: str) -> int:
 
 def check_options(scenario: Any, horizon: float | None, grid: float | None,
                   margin: float = MARGIN) -> tuple[float, float, int]:
-    """``(horizon, grid, intervals)`` validated (bad input: one ConfigError naming the option).
-    The grid must be a multiple of ``2 SUBSTEPS Ts``; the default is the smallest such
-    multiple with at most :data:`INTERVALS` intervals over the horizon."""
+    """``(horizon, grid, intervals)`` validated, and the scenario's vessel and thrusters
+    differentiable (bad input: one ConfigError naming the option or the component). The grid
+    must be a multiple of ``2 SUBSTEPS Ts``; the default is the smallest such multiple with at
+    most :data:`INTERVALS` intervals over the horizon."""
+    from ..models.symbolic import allocation_of, vessel_function
+
+    vessel_function(scenario.component("vessel"), scenario.vessel)
+    allocation_of(scenario.component("thruster"), scenario.thruster)
     Ts = scenario.simulation.Ts
     horizon = scenario.simulation.T if horizon is None else float(horizon)
     if not (horizon > 0 and math.isfinite(horizon)):
@@ -125,9 +129,8 @@ def check_options(scenario: Any, horizon: float | None, grid: float | None,
 
 def _open_loop(scenario: Any, T: float) -> Any:
     """The scenario with no command (the world without the law) over ``T``."""
-    s = scenario.set_all([("controller.name", "open-loop"), ("controller.tau_u", 0.0),
-                          ("controller.tau_r", 0.0), ("simulation.T", T)])
-    return s
+    return scenario.set_all([("controller.name", "open-loop"), ("controller.tau_u", 0.0),
+                             ("controller.tau_r", 0.0), ("simulation.T", T)])
 
 
 def world(scenario: Any, grid: float, intervals: int) -> World:
@@ -280,13 +283,7 @@ class Plan:
     iterations: int
     wall_s: float
     #: the gains of the time-varying LQR about the plan (N×2×6), :func:`tvlqr`
-    K: np.ndarray | None = None
-
-
-def _tail(w: World, k0: int) -> World:
-    """The world from grid node ``k0`` on."""
-    i = 2 * SUBSTEPS * k0
-    return World(*(getattr(w, f)[i:] for f in World.__dataclass_fields__))
+    K: np.ndarray
 
 
 def _start(scenario: Any) -> np.ndarray:
@@ -332,12 +329,10 @@ def _scales(scenario: Any, w: World, U: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def solve(scenario: Any, w: World, grid: float, N: int, margin: float = MARGIN,
-          error: np.ndarray | None = None, warm: Plan | None = None,
-          x_start: np.ndarray | None = None) -> Plan:
-    """The NLP of the module docstring over ``N`` intervals of ``grid`` from the state
-    ``x_start`` at ``w.t[0]`` (default: the scenario's initial state); ``error`` (n×3 at the
-    world's times) a known force error added to the disturbance; ``warm`` a plan (of these
-    N intervals) to start from."""
+          error: np.ndarray | None = None, warm: Plan | None = None) -> Plan:
+    """The NLP of the module docstring over ``N`` intervals of ``grid`` from the scenario's
+    initial state; ``error`` (n×3 at the world's times) a known force error added to the
+    disturbance; ``warm`` a plan to start from."""
     from ..models.symbolic import allocation_of, casadi, vessel_function
 
     ca = casadi()
@@ -347,7 +342,7 @@ def solve(scenario: Any, w: World, grid: float, N: int, margin: float = MARGIN,
     h = grid / SUBSTEPS
     forces = w.tau_w + (0.0 if error is None else error)
     W = np.hstack([forces, w.current]).T  # 5 × n
-    x_start = _start(scenario) if x_start is None else np.asarray(x_start, dtype=float)
+    x_start = _start(scenario)
     X_init, U_init = ((warm.X, warm.U) if warm is not None
                       else _guess(scenario, w, N, x_start))
     Sx, Su = _scales(scenario, w, U_init)
@@ -371,8 +366,9 @@ def solve(scenario: Any, w: World, grid: float, N: int, margin: float = MARGIN,
     opti = ca.Opti()
     Xv, Uv = opti.variable(6, N + 1), opti.variable(2, N)
     opti.subject_to(Xv[:, 0] == x_start / Sx)
-    Wk = np.stack([W[:, 2 * SUBSTEPS * k: 2 * SUBSTEPS * (k + 1) + 1] for k in range(N)], axis=0)
-    Wall = ca.DM(np.hstack(list(Wk)))  # 5 × N(2S+1), the map's column blocks
+    # 5 × N(2S+1): the map's column blocks, interval k's stages (its end shared with k + 1)
+    Wall = ca.DM(np.hstack([W[:, 2 * SUBSTEPS * k: 2 * SUBSTEPS * (k + 1) + 1]
+                            for k in range(N)]))
     Xn, P = Fm(Xv[:, :-1], Uv, Wall)
     opti.subject_to(Xv[:, 1:] == Xn)
     ends = np.arange(1, SUBSTEPS * N + 1) * 2  # world index of each substep's end
@@ -399,7 +395,8 @@ def solve(scenario: Any, w: World, grid: float, N: int, margin: float = MARGIN,
                   + EFFORT * ca.sumsqr(Uv) / N)
     opti.set_initial(Xv, X_init / Sx[:, None])
     opti.set_initial(Uv, U_init / Su[:, None])
-    opti.solver("ipopt", {"expand": EXPAND, "print_time": False, "show_eval_warnings": False},
+    # expanded into one SX graph: evaluated faster than the map of intervals kept as MX
+    opti.solver("ipopt", {"expand": True, "print_time": False, "show_eval_warnings": False},
                 dict(IPOPT))
     try:
         sol = opti.solve()
@@ -478,7 +475,7 @@ def track(scenario: Any, plan: Plan, grid: float, horizon: float) -> np.ndarray:
             break
         e = np.asarray(m.xs[:6], dtype=float) - plan.X[:, k]
         e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
-        c = plan.U[:, k] - (plan.K[k] @ e if plan.K is not None else 0.0)
+        c = plan.U[:, k] - plan.K[k] @ e
         c = np.clip(c, [-lim[0], -lim[1]], [lim[0], lim[1]])
         out[:, k] = c
         held = m.hold(float(c[0]), float(c[1]), step)
@@ -572,7 +569,7 @@ def _search(scenario: Any, w: World, grid: float, N: int, horizon: float, margin
         plan = solve(scenario, w, grid, N, margin, error=error, warm=plan)
         commands = track(scenario, plan, grid, horizon)
         ws = replay_scenario(scenario, commands, grid, horizon)
-        r = simulate(ws)
+        r = simulate(ws, log_every=1)  # every sample: the force error of the next round
         s = r.summary
         kept = r.status == "ok" and s["max_R_n"] < 1.0
         log.append({
@@ -598,12 +595,9 @@ def feasibility(scenario: Any, out: Path, *, horizon: float | None = None,
     ``out/witness.toml`` when feasible) into the existing directory ``out``; returns the JSON's
     content."""
     from ..config import dumps
-    from ..models.symbolic import allocation_of, vessel_function
 
     t_start = time.perf_counter()
     horizon, grid, N = check_options(scenario, horizon, grid, margin)
-    vessel_function(scenario.component("vessel"), scenario.vessel)  # refused by name first
-    allocation_of(scenario.component("thruster"), scenario.thruster)
     say = echo or (lambda s: None)
     w = world(scenario, grid, N)
     env = speed_envelope(scenario, np.max(np.abs(w.tau_w), axis=0), w.current)
