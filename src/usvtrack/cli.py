@@ -186,7 +186,7 @@ def _parser() -> argparse.ArgumentParser:
     bm.add_argument("--feasibility", action="store_true",
                     help="decide each scenario with the feasibility oracle (CasADi) and show "
                     "the verdicts beside the leaderboard; cached per scenario, the first "
-                    "decision costs 9-68 s a scenario on 2 cores")
+                    "decision of a scenario costs some hundreds of its simulations")
     bm.add_argument("--overwrite", action="store_true",
                     help="replace an output directory that holds something else")
     bm.add_argument("--no-progress", action="store_true", help="no progress output")
