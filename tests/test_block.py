@@ -115,7 +115,8 @@ def _cpu_has_avx2() -> bool:
 def test_the_block_loops_are_vectorised(tmp_path):
     """Compiled afresh (numba does not show the code of a cached function), the controllers'
     and the steps' loops of the paper's block hold packed double-precision instructions on
-    256-bit registers: the SIMD lanes are real, not only the block layout."""
+    256-bit or wider registers (``ymm``; ``zmm`` where LLVM's tuning for the host CPU picks
+    AVX-512, as on AMD Zen 5): the SIMD lanes are real, not only the block layout."""
     code = (
         "import re, numpy as np\n"
         "from usvtrack.config import preset\n"
@@ -128,7 +129,7 @@ def test_the_block_loops_are_vectorised(tmp_path):
         "run_rows(mod, args, np.array([row] * 3), s, block=True)\n"
         "for f in (mod._controllers, mod._steps):\n"
         "    asm = f.inspect_asm(f.signatures[0])\n"
-        "    print(len(re.findall(r'\\bv\\w+pd\\b[^\\n]*ymm', asm)))\n")
+        "    print(len(re.findall(r'\\bv\\w+pd\\b[^\\n]*[yz]mm', asm)))\n")
     env = dict(os.environ, USVTRACK_CACHE_DIR=str(tmp_path))
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout.split()
