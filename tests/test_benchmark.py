@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 import subprocess
 import sys
 
@@ -16,7 +17,7 @@ from usvtrack.config import preset
 from usvtrack.studies.benchmark import load_suite, run_benchmark, study_text
 from usvtrack.studies.study import loads_study
 from usvtrack.studies.sweep import run_study
-from usvtrack.studies.tune import run_tuning, score
+from usvtrack.studies.tune import run_tuning, score, training_scenarios
 
 
 def _short(name="paper-I", T=100.0):
@@ -210,6 +211,77 @@ def test_a_users_suite_file_with_its_own_scenario_file(tmp_path):
         simulation=s.simulation.replace(T=10.0)))
     assert rows[0]["iae"] == alone.summary["iae"]
     assert "tuned: `gains.toml`" in (tmp_path / "out" / "leaderboard.md").read_text()
+
+
+def test_each_scenario_runs_with_the_gains_of_its_vessel(tmp_path):
+    """A controller with one fragment per vessel model: on the paper's vessel the default
+    fragment, on CyberShip II its own — each run equals a run of the scenario with that
+    fragment's gains, and the leaderboard names the fragment."""
+    (tmp_path / "p.toml").write_text('[controller]\nname = "backstepping"\nk_u = 2.0\n')
+    (tmp_path / "c.toml").write_text('[controller]\nname = "backstepping"\nk_u = 0.3\n'
+                                     'k_psi = 0.2\n')
+    (tmp_path / "suite.toml").write_text(
+        '[suite]\nname = "per-vessel"\nhorizon = 5.0\n[controllers.bs.gains]\n'
+        'default = "p.toml"\ncybership2 = "c.toml"\n[controllers.own]\n'
+        '"controller.name" = "backstepping"\n[[scenarios]]\nname = "p3"\nbase = "paper-III"\n'
+        '[[scenarios]]\nname = "cs2"\nbase = "cs2-circle"\n')
+    rows = run_benchmark(tmp_path / "suite.toml", tmp_path / "out", workers=1, figures=False)
+    cell = {(r["controller"], r["scenario"]): r for r in rows}
+    for scen, base, gains in (("p3", "paper-III", {"k_u": 2.0}),
+                              ("cs2", "cs2-circle", {"k_u": 0.3, "k_psi": 0.2})):
+        s = preset(base).set("controller.name", "backstepping").set("simulation.T", 5.0)
+        alone = usvtrack.simulate(s.set_all([(f"controller.{k}", v) for k, v in gains.items()]))
+        assert cell["bs", scen]["iae"] == alone.summary["iae"], scen
+        assert cell["own", scen]["iae"] == usvtrack.simulate(s).summary["iae"], scen
+    assert cell["bs", "p3"]["gains"] == "p.toml" and cell["bs", "cs2"]["gains"] == "c.toml"
+    assert cell["own", "cs2"]["gains"] == "defaults"
+    md = (tmp_path / "out" / "leaderboard.md").read_text()
+    assert "- `bs`: tuned: `p.toml`, `c.toml` (cybership2)" in md
+    with open(tmp_path / "out" / "leaderboard.csv") as f:
+        assert f.readline().strip().endswith(",verdict,gains")
+
+
+@pytest.mark.parametrize("table, message", [
+    ('cs2 = "p.toml"', "controllers.bs.gains.cs2"),
+    ('default = "p.toml"\notter = "q.toml"', "must name the same law"),
+    ('otter = 3', "must be a fragment's path"),
+])
+def test_a_gains_table_is_checked_when_the_suite_is_read(tmp_path, table, message):
+    """A vessel key that is no vessel model, fragments of different laws, a key that is no
+    path: refused by name before anything runs."""
+    (tmp_path / "p.toml").write_text('[controller]\nname = "backstepping"\n')
+    (tmp_path / "q.toml").write_text('[controller]\nname = "smc"\n')
+    (tmp_path / "suite.toml").write_text(
+        f'[controllers.bs.gains]\n{table}\n[[scenarios]]\nname = "p"\nbase = "paper-I"\n')
+    with pytest.raises(usvtrack.ConfigError, match=re.escape(message)):
+        load_suite(tmp_path / "suite.toml")
+
+
+def test_tuning_for_one_vessel_uses_its_training_scenarios_only(tmp_path):
+    """--vessel: the standard suite's training scenarios of that vessel, and the fragment says
+    so; a vessel without training scenarios is one line, exit 2, nothing made."""
+    suite = load_suite("standard")
+    for vessel in ("paper", "cybership2", "otter"):
+        mine = training_scenarios(suite, vessel)
+        assert mine and all(suite.vessel_of(sc) == vessel for sc in mine)
+        others = [sc for sc in suite.of_role("train") if sc not in mine]
+        assert all(suite.vessel_of(sc) != vessel for sc in others)
+    out = tmp_path / "t"
+    r = subprocess.run([sys.executable, "-m", "usvtrack", "tune", "backstepping", "--suite",
+                        "standard", "--vessel", "supply", "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and not out.exists()
+    assert r.stderr.count("\n") == 1 and "--vessel" in r.stderr and "cybership2" in r.stderr
+    (tmp_path / "suite.toml").write_text(
+        '[suite]\nname = "two"\nhorizon = 5.0\n[controllers.bs]\n'
+        '"controller.name" = "backstepping"\n[[scenarios]]\nname = "p"\nbase = "paper-I"\n'
+        'role = "train"\n[[scenarios]]\nname = "c"\nbase = "cs2-circle"\nrole = "both"\n')
+    res = run_tuning("backstepping", tmp_path / "suite.toml", out, candidates=2, seed=1,
+                     workers=1, vessel="cybership2")
+    text = (out / "tuned.toml").read_text()
+    assert "--vessel cybership2" in text and "training scenarios: c\n" in text
+    assert sorted(p.name for p in (out / "studies").iterdir()) == ["c"]
+    assert res["vessel"] == "cybership2"
 
 
 def test_figures_drawn_by_two_workers_are_those_of_one(quick, tmp_path):

@@ -200,6 +200,9 @@ def _parser() -> argparse.ArgumentParser:
     tu.add_argument("--candidates", type=_positive_int, default=64, metavar="N",
                     help="gain sets drawn")
     tu.add_argument("--seed", type=int, default=2026, help="seed of the draws, an integer >= 0")
+    tu.add_argument("--vessel", default=None, metavar="NAME",
+                    help="tune for one vessel model: only the training scenarios of that "
+                    "vessel (None: every training scenario)")
     _pool_options(tu)
     tu.add_argument("--no-progress", action="store_true", help="no progress output")
 
@@ -691,7 +694,8 @@ def _tune(args: argparse.Namespace) -> int:
                 "resumes the search")
     r = run_tuning(args.controller, suite, args.out, candidates=args.candidates,
                    seed=args.seed, workers=args.workers, dask=args.dask,
-                   dask_timeout=args.dask_timeout, progress=not args.no_progress)
+                   dask_timeout=args.dask_timeout, progress=not args.no_progress,
+                   vessel=args.vessel)
     what = (f"candidate {r['best']} scores {r['score']:.6g} (defaults {r['default_score']:.6g})"
             if r["improved"] else f"no candidate beat the defaults ({r['default_score']:.6g})")
     print(f"{args.controller}: {what}; gains: {Path(args.out) / 'tuned.toml'}")

@@ -12,6 +12,10 @@ A suite is a TOML file (the built-in ones are in ``usvtrack/studies/suites/``)::
     [controllers.pid-los]
     gains = "tuned/pid-los.toml"    # optional: a TOML fragment [controller] (usvtrack tune)
     "controller.name" = "pid-los"
+    [controllers.smc.gains]         # or one fragment per vessel model (usvtrack tune --vessel)
+    default = "tuned/paper/smc.toml"          # optional: every other vessel
+    cybership2 = "tuned/cybership2/smc.toml"
+    otter = "tuned/otter/smc.toml"
 
     [quantizers.hlq]                # label -> changes applied to every scenario ({}: its own)
     [quantizers.none]
@@ -27,8 +31,10 @@ A suite is a TOML file (the built-in ones are in ``usvtrack/studies/suites/``)::
     estimator = "kalman"            #   in the units of the scenario's vessel; and the filter
 
 Each test scenario is one study (``DIR/studies/<scenario>/``: resumable, ``--dask``) whose cases
-are the controllers × quantizers (``options`` entries); the leaderboard is read back from the
-stores. A controller's metrics are those of ``docs/metrics.md``, computed over every sample.
+are the controllers × quantizers (``options`` entries), each controller with the gains of the
+scenario's vessel model (its own fragment, else ``default``, else the component's defaults);
+the leaderboard is read back from the stores and names the gain set of every run (``gains``).
+A controller's metrics are those of ``docs/metrics.md``, computed over every sample.
 """
 
 from __future__ import annotations
@@ -60,7 +66,7 @@ ROLES = ("test", "train", "both")
 #: the leaderboard's columns, in order
 LEADERBOARD_COLUMNS = ("controller", "scenario", "status", "max_R_n", "iae", "itae",
                        "rms_steady", "settling_time", "effort", "total_variation",
-                       "transmissions_per_s", "wall_s", "verdict")
+                       "transmissions_per_s", "wall_s", "verdict", "gains")
 #: the oracle's verdicts of a benchmark's scenarios (``--feasibility``), in its directory
 VERDICTS = "feasibility.json"
 #: metrics ranked in leaderboard.md (all: smaller is better), with their units
@@ -88,11 +94,15 @@ class Suite:
     description: str
     text: str
     root: Path
+    #: label -> the changes of the law (without its gains)
     controllers: dict[str, tuple[tuple[str, Any], ...]]
-    gains: dict[str, str]
+    #: label -> vessel model (or ``"default"``) -> the gains fragment's path, as written
+    gains: dict[str, dict[str, str]]
     quantizers: dict[str, tuple[tuple[str, Any], ...]]
     scenarios: tuple[SuiteScenario, ...]
     horizon: float | None
+    #: label -> vessel model (or ``"default"``) -> the fragment's changes
+    gain_changes: dict[str, dict[str, tuple[tuple[str, Any], ...]]]
 
     def of_role(self, role: str) -> tuple[SuiteScenario, ...]:
         """The scenarios benchmarked (``"test"``) or tuned on (``"train"``)."""
@@ -101,6 +111,26 @@ class Suite:
     def base_of(self, sc: SuiteScenario):
         """The scenario's base as a Scenario (a preset, or a file relative to the suite)."""
         return _base_scenario(sc.base, self.root)
+
+    def vessel_of(self, sc: SuiteScenario) -> str:
+        """The vessel model of a scenario (its base with its changes)."""
+        return self.base_of(sc).set_all(list(sc.changes)).component_name("vessel")
+
+    def gain_set(self, label: str, vessel: str) -> str | None:
+        """The fragment a controller runs with on vessel model ``vessel``: its own, else the
+        ``default`` one, else None (the component's defaults)."""
+        by = self.gains.get(label, {})
+        return by.get(vessel, by.get("default"))
+
+    def controllers_for(self, sc: SuiteScenario) -> dict[str, tuple[tuple[str, Any], ...]]:
+        """Every controller's changes on scenario ``sc``: the law, then the gains tuned for
+        the scenario's vessel (:meth:`gain_set`)."""
+        vessel = self.vessel_of(sc)
+        out = {}
+        for label, ch in self.controllers.items():
+            by = self.gain_changes.get(label, {})
+            out[label] = ch + by.get(vessel, by.get("default", ()))
+        return out
 
 
 def _base_scenario(base: str, root: Path):
@@ -159,14 +189,14 @@ def _parse(data: dict[str, Any], text: str, root: Path) -> Suite:
     horizon = meta.get("horizon")
     if horizon is not None and not (isinstance(horizon, (int, float)) and horizon > 0):
         raise ConfigError("suite.horizon", horizon, "must be a number > 0 (seconds)")
-    ctrls, gains = {}, {}
+    ctrls, gains, gain_changes = {}, {}, {}
     for label, table in data.get("controllers", {}).items():
         table = dict(table) if isinstance(table, dict) else table
         g = table.pop("gains", None) if isinstance(table, dict) else None
         ctrls[label] = _changes(f"controllers.{label}", table)
         if g is not None:
-            ctrls[label] += _gains(f"controllers.{label}.gains", root / g)
-            gains[label] = str(g)
+            gains[label], gain_changes[label] = _gain_sets(f"controllers.{label}.gains", g,
+                                                           root)
     if not ctrls:
         raise ConfigError("controllers", None, "a suite needs at least one controller")
     quants = {label: _changes(f"quantizers.{label}", t)
@@ -193,7 +223,33 @@ def _parse(data: dict[str, Any], text: str, root: Path) -> Suite:
     if len(set(names)) != len(names):
         raise ConfigError("scenarios", names, "names must be distinct")
     return Suite(str(meta.get("name", "suite")), str(meta.get("description", "")), text, root,
-                 ctrls, gains, quants, tuple(scens), float(horizon) if horizon else None)
+                 ctrls, gains, quants, tuple(scens), float(horizon) if horizon else None,
+                 gain_changes)
+
+
+def _gain_sets(where: str, g: Any, root: Path) -> tuple[dict[str, str], dict[str, tuple]]:
+    """A controller's ``gains``: one fragment (for every vessel) or a table vessel model →
+    fragment; every fragment must name the same law."""
+    from ..models import VESSELS
+
+    table = {"default": g} if isinstance(g, str) else g
+    if not isinstance(table, dict) or not table:
+        raise ConfigError(where, g, "must be a fragment's path or a table of vessel = path")
+    allowed = ("default", *VESSELS)
+    paths, changes = {}, {}
+    for vessel, path in table.items():
+        if vessel not in allowed:
+            raise ConfigError(f"{where}.{vessel}", path, "the key must be a vessel model or "
+                              f"default: one of {', '.join(allowed)}")
+        if not isinstance(path, str):
+            raise ConfigError(f"{where}.{vessel}", path, "must be a fragment's path (a string)")
+        paths[vessel] = path
+        changes[vessel] = _gains(f"{where}.{vessel}", root / path)
+    laws = {ch[0][1] for ch in changes.values()}
+    if len(laws) > 1:
+        raise ConfigError(where, sorted(laws), "every fragment of one controller must name "
+                          "the same law")
+    return paths, changes
 
 
 def _navigation(where: str, sc: dict[str, Any], root: Path,
@@ -233,7 +289,7 @@ def study_text(suite: Suite, sc: SuiteScenario, controllers: dict | None = None,
     lines = ["[study]", f"name = {_fmt(f'{suite.name}-{sc.name}')}",
              f"base = {_fmt(base_ref(suite, sc))}",
              "", *_table("[set]", tuple(fixed)), "", "[[vary]]", 'field = "controller"']
-    for label, ch in (controllers or suite.controllers).items():
+    for label, ch in (controllers or suite.controllers_for(sc)).items():
         lines += _table(f"[vary.options.{_fmt(label)}]", ch)
     lines += ["", "[[vary]]", 'field = "quantizers"']
     for label, ch in suite.quantizers.items():
@@ -375,7 +431,7 @@ def _row(controller: str, scenario: str, r: dict[str, Any]) -> dict[str, Any]:
             "effort": add("effort_u", "effort_r"),
             "total_variation": add("total_variation_u", "total_variation_r"),
             "transmissions_per_s": add("transmissions_per_s_u", "transmissions_per_s_r"),
-            "wall_s": r["wall_s"], "verdict": None}
+            "wall_s": r["wall_s"], "verdict": None, "gains": None}
 
 
 def leaderboard_rows(suite: Suite, out: str | Path) -> list[dict[str, Any]]:
@@ -385,9 +441,12 @@ def leaderboard_rows(suite: Suite, out: str | Path) -> list[dict[str, Any]]:
     for sc in suite.of_role("test"):
         with open_store(Path(out) / "studies" / sc.name) as store:
             frame = store.frame()
+        vessel = suite.vessel_of(sc)
         for r in frame.to_dict("records"):
             name = _board_name(suite, sc.name, r["quantizers"])
-            rows.append(_row(r["controller"], name, {k: _none(v) for k, v in r.items()}))
+            row = _row(r["controller"], name, {k: _none(v) for k, v in r.items()})
+            row["gains"] = suite.gain_set(r["controller"], vessel) or "defaults"
+            rows.append(row)
     verdicts = verdicts_of(out)
     for row in rows:
         row["verdict"] = verdicts.get(row["scenario"], {}).get("verdict")
@@ -495,10 +554,13 @@ def _markdown(suite: Suite, rows: list[dict[str, Any]], out: Path | None = None)
          "ties share a rank. The mean rank is over every scenario.", "",
          "## Gains", ""]
     for label, ch in suite.controllers.items():
-        src = (f"tuned: `{suite.gains[label]}`" if label in suite.gains
-               else "the component's defaults" + (" and the suite's settings" if len(ch) > 1
-                                                  else ""))
-        L.append(f"- `{label}`: {src}")
+        own = ("the component's defaults" + (" and the suite's settings" if len(ch) > 1
+                                             else ""))
+        by = suite.gains.get(label, {})
+        sets = [f"`{p}`" + ("" if v == "default" else f" ({v})") for v, p in by.items()]
+        if by and "default" not in by:
+            sets.append(f"{own} (every other vessel)")
+        L.append(f"- `{label}`: " + (f"tuned: {', '.join(sets)}" if by else own))
     L += [*(_feasibility_table(out) if out is not None else []),
           "", "## Success", "", *_success_table(rows)]
     for metric, unit in RANKED.items():

@@ -9,6 +9,11 @@ the same gains in every study, from the seed), and writes the best as a TOML fra
 suite names with ``gains = "…"``. The component's default gains are scored too; a search that
 finds nothing better keeps them, and says so.
 
+``--vessel NAME`` tunes for one vessel model: only the training scenarios whose vessel is
+``NAME`` are used, and a suite names the fragment for that vessel
+(``[controllers.LABEL.gains]``, ``NAME = "…"``: :mod:`usvtrack.studies.benchmark`), so that
+each scenario runs with the gains tuned for its own vessel.
+
 The score of a candidate is the mean over the training scenarios of
 
     iae / (R_e(0) · T)        if the run completed (status ok), plus 1 if R_e left b1(t),
@@ -33,7 +38,7 @@ from .benchmark import Suite, SuiteScenario, base_ref, check_study_components, l
 from .study import loads_study
 from .sweep import open_store, run_study
 
-__all__ = ["run_tuning", "score"]
+__all__ = ["run_tuning", "score", "training_scenarios"]
 
 FAILED = 10.0
 
@@ -70,17 +75,33 @@ def _study_text(suite: Suite, sc: SuiteScenario, controller: str, candidates: in
     return "\n".join(lines) + "\n"
 
 
-def run_tuning(controller: str, suite: Suite | str, out: str | Path, *, candidates: int = 64,
-               seed: int = 2026, workers: int | None = None, dask: str | None = None,
-               dask_timeout: float = 10.0, progress: bool = False) -> dict[str, Any]:
-    """Search ``controller``'s gains on the suite's training scenarios; writes
-    ``out/tuned.toml`` and ``out/tuning.md`` and returns the best candidate."""
-    suite = suite if isinstance(suite, Suite) else load_suite(suite)
-    ranges = _ranges(controller)
+def training_scenarios(suite: Suite, vessel: str | None = None) -> tuple[SuiteScenario, ...]:
+    """The suite's training scenarios, those of vessel model ``vessel`` only if given (a
+    ConfigError naming the vessels that have some if it has none)."""
     train = suite.of_role("train")
     if not train:
         raise ConfigError("--suite", suite.name, "has no training scenarios (role = \"train\" "
                           "or \"both\")")
+    if vessel is None:
+        return train
+    mine = tuple(sc for sc in train if suite.vessel_of(sc) == vessel)
+    if not mine:
+        have = sorted({suite.vessel_of(sc) for sc in train})
+        raise ConfigError("--vessel", vessel, f"has no training scenario in suite {suite.name}; "
+                          f"vessels with training scenarios: {', '.join(have)}")
+    return mine
+
+
+def run_tuning(controller: str, suite: Suite | str, out: str | Path, *, candidates: int = 64,
+               seed: int = 2026, workers: int | None = None, dask: str | None = None,
+               dask_timeout: float = 10.0, progress: bool = False,
+               vessel: str | None = None) -> dict[str, Any]:
+    """Search ``controller``'s gains on the suite's training scenarios (those of ``vessel``
+    only, if given); writes ``out/tuned.toml`` and ``out/tuning.md`` and returns the best
+    candidate."""
+    suite = suite if isinstance(suite, Suite) else load_suite(suite)
+    ranges = _ranges(controller)
+    train = training_scenarios(suite, vessel)
     out = Path(out)
     studies = [(sc, loads_study(_study_text(suite, sc, controller, candidates, seed),
                                 suite.root)) for sc in train]
@@ -104,7 +125,8 @@ def run_tuning(controller: str, suite: Suite | str, out: str | Path, *, candidat
     best = min(range(candidates), key=lambda k: scores[k])
     gains = _gains_of(studies[0][1], best, ranges) if scores[best] < defaults else {}
     result = {"controller": controller, "best": best, "score": scores[best],
-              "default_score": defaults, "gains": gains, "improved": bool(gains)}
+              "default_score": defaults, "gains": gains, "improved": bool(gains),
+              "vessel": vessel}
     _write(out, suite, controller, candidates, seed, train, result, scores)
     return result
 
@@ -117,8 +139,9 @@ def _gains_of(study, k: int, ranges: dict) -> dict[str, float]:
 def _write(out: Path, suite: Suite, controller: str, candidates: int, seed: int, train,
            result: dict[str, Any], scores: list[float]) -> None:
     names = ", ".join(sc.name for sc in train)
-    head = [f"# tuned by: usvtrack tune {controller} --suite {suite.name} --candidates "
-            f"{candidates} --seed {seed}",
+    for_vessel = f" --vessel {result['vessel']}" if result["vessel"] else ""
+    head = [f"# tuned by: usvtrack tune {controller} --suite {suite.name}{for_vessel} "
+            f"--candidates {candidates} --seed {seed}",
             f"# training scenarios: {names}",
             f"# score (docs/benchmark.md): {result['score']:.6g} for candidate "
             f"{result['best']}; the defaults score {result['default_score']:.6g}"]
