@@ -42,10 +42,11 @@ def main(argv: list[str] | None = None) -> float:
         ap.exit(2, f"{ap.prog}: --horizon = {args.horizon:g}: must be a number > 0 [s]\n")
     s = usvtrack.paper_scenario("I")
     s = s.replace(simulation=s.simulation.replace(T=args.horizon))
-    # the scales the starting gains W below were chosen for (the environment's own default,
-    # usvtrack.envs.scales, derives them from the scenario: docs/rl.md)
+    # the scales and the raw observation the starting gains W below were chosen for (the
+    # environment's own defaults, usvtrack.envs.scales and the normalised observation, are
+    # docs/rl.md's)
     env = gymnasium.make("usvtrack/Tracking-v0", scenario=s, frame_skip=100, tau_u_max=4.0,
-                         tau_r_max=1.0)
+                         tau_r_max=1.0, observation="raw")
     rng = np.random.default_rng(args.seed)
     W = np.zeros((2, len(usvtrack.envs.OBSERVATION_NAMES)))
     W[0, 0], W[1, 3] = 0.2, 1.0  # a start: surge on the along-track error, yaw on psi_e

@@ -1,7 +1,9 @@
 """What docs/rl.md promises of the Gymnasium environment: action scales derived from the
 scenario (closed form on the paper's vessel, the thrusters' limits on the real ones), a
 normalised float32 observation, transmissions that count what a run's summary counts,
-Gymnasium's vector entry point, and the example refusing a meaningless argument."""
+Gymnasium's vector entry point, and the example refusing a meaningless argument. The reward:
+tests/test_rl_reward.py; the defaults and levels: tests/test_rl_defaults.py; the SB3 adapter:
+tests/test_rl_sb3.py."""
 
 from __future__ import annotations
 
@@ -111,12 +113,14 @@ def test_transmissions_count_what_the_runs_summary_counts():
 
 
 def test_gymnasium_makes_the_vector_env_from_its_entry_point():
+    """With the registered defaults (docs/rl.md: the normalised float32 observation)."""
     kw = dict(scenario=usvtrack.paper_scenario("I").set("simulation.T", 2.0), frame_skip=10)
     envs = gymnasium.make_vec("usvtrack/Tracking-v0", num_envs=3,
                               vectorization_mode="vector_entry_point", **kw)
-    own = TrackingVectorEnv(3, **kw)
+    own = TrackingVectorEnv(3, observation="normalised", **kw)
     o1, _ = envs.reset(seed=5)
     o2, _ = own.reset(seed=5)
+    assert o1.dtype == np.float32
     np.testing.assert_array_equal(o1, o2)
     a = np.full((3, 2), 0.1, dtype=np.float32)
     s1, s2 = envs.step(a), own.step(a)

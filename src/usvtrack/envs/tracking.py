@@ -14,18 +14,35 @@ and the scaling is exact). Observation (:data:`OBSERVATION_NAMES`): the position
 body axes, ``R_e``, the line-of-sight heading error, ν, the reference's rates, the bound ``b1``
 and ``R_n``, all of what the scenario's sensor (and estimator) show — the true state with the
 default ``ideal`` sensor, a noisy, late GNSS fix with ``[sensor] kind = "gnss"`` — as a law reads
-them. Reward per step (on the vessel's true ``R_n``: the bound is the real vessel's), with the
-weights of :class:`RewardWeights`:
-``−w_error R_n² − w_effort (a_u² + a_r²) − w_transmissions (sent changes) + w_margin (1 − R_n)``,
-and ``−w_failure`` once when the episode terminates. ``terminated``: the bound crossed (when the
-scenario's controller slot would stop there — set ``stop_at_bound``) or the state diverged;
-``truncated``: the horizon ``T`` reached.
+them.
+
+Reward (:func:`step_rewards`, on the vessel's true state: the bound is the real vessel's), with
+the weights of :class:`RewardWeights`. A step that ends inside the bound scores
+
+``w_alive − w_error e − w_effort (a_u² + a_r²)/2 − w_transmissions s + w_margin (1 − R_n)``,
+
+with ``e = min(R_e/b1(0), 1)`` the distance to the reference on the scale of the initial bound
+(it does not grow as the bound shrinks), and ``s`` the fraction of the step's samples at which a
+channel's quantizer sent a new value; every cost term lies in ``[0, 1]``. A step that ends the
+episode (``terminated``) scores ``−w_failure`` and nothing else. Why: with
+``w_alive > w_error + w_effort + w_transmissions`` (:attr:`RewardWeights.survival_pays`, true
+of the defaults) every step inside the bound scores more than 0 ≥ ``−w_failure``, so every step
+kept raises the return, and from any state staying inside the bound to the horizon scores more
+than losing it at the next step, whatever the costs; across episodes, every kept episode of
+``N`` steps out-scores every one that ends before step ``N (w_alive − w_error − w_effort −
+w_transmissions)/(w_alive + w_margin)`` (docs/rl.md derives both). ``truncated``: the horizon
+``T`` reached.
+
+Difficulty (:data:`LEVELS`, :func:`at_level`): ``easy`` and ``medium`` widen the scenario's
+final bound and shorten its horizon; ``paper`` is the scenario as given (for paper-I, the
+paper's 0.05 and 200 s).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import numbers
+from dataclasses import dataclass, fields
 from typing import Any, NamedTuple
 
 import gymnasium as gym
@@ -37,7 +54,8 @@ from ..core.status import Status
 from ..sim.machine import LoopMachine
 
 __all__ = ["TrackingEnv", "TrackingVectorEnv", "RewardWeights", "InitialDistribution",
-           "OBSERVATION_NAMES", "OBSERVATION_QUANTITIES", "Scales", "scales"]
+           "OBSERVATION_NAMES", "OBSERVATION_QUANTITIES", "Scales", "scales", "Level", "LEVELS",
+           "at_level", "step_rewards", "RL_DEFAULTS"]
 
 OBSERVATION_NAMES = ("x_e_body", "y_e_body", "R_e", "psi_e", "u", "v", "r", "xd_dot", "yd_dot",
                      "psi_d_dot", "b1", "R_n")
@@ -46,6 +64,15 @@ OBSERVATION_QUANTITIES = ("length", "length", "length", "angle", "speed", "speed
                           "speed", "speed", "rate", "length", "ratio")
 #: the normalised observation is clipped to ±this
 OBS_CLIP = 10.0
+#: where the bound b1 is in the (raw) observation
+_B1 = OBSERVATION_NAMES.index("b1")
+#: what ``gymnasium.make("usvtrack/Tracking-v0")``, ``gymnasium.make_vec`` and the SB3 adapter
+#: take unless told otherwise (docs/rl.md): a decision every 10 samples, at which the paper's
+#: law as a policy keeps the paper's bound, and the normalised float32 observation. A
+#: :class:`TrackingEnv` built directly keeps the simulator's sample (``frame_skip = 1``) and the
+#: raw observation, the loop's own numbers to the bit.
+RL_DEFAULTS = {"frame_skip": 10, "observation": "normalised"}
+OBSERVATIONS = ("raw", "normalised")
 
 
 class Scales(NamedTuple):
@@ -99,13 +126,67 @@ def scales(s: Scenario) -> Scales:
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the reward's terms (see the module docstring)."""
+    """Weights of the reward's terms (the module docstring, docs/rl.md "Reward").
 
-    error: float = 1.0
-    effort: float = 0.01
+    A step inside the bound scores ``alive − error e − effort (a_u² + a_r²)/2 − transmissions s
+    + margin (1 − R_n)``, each term in ``[0, 1]``; a step that ends the episode scores
+    ``−failure``. All weights are finite and ≥ 0.
+    """
+
+    alive: float = 1.0
+    error: float = 0.5
+    effort: float = 0.1
     transmissions: float = 0.0
     margin: float = 0.0
     failure: float = 100.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"RewardWeights.{f.name} must be a finite number >= 0; "
+                                 f"got {value!r}")
+
+    @property
+    def survival_pays(self) -> bool:
+        """``alive > error + effort + transmissions``: every step inside the bound then scores
+        more than 0, so staying inside to the horizon out-scores every earlier end."""
+        return self.alive > self.error + self.effort + self.transmissions
+
+
+class Level(NamedTuple):
+    """A difficulty level (:data:`LEVELS`): the final bound ``b_inf = b0/b_inf_divisor`` and
+    the horizon ``T = horizon/l``, ``horizon`` time constants of the bound (15); each never
+    harder than the scenario's own. ``None``: the scenario's own value."""
+
+    b_inf_divisor: float | None
+    horizon: float | None
+
+
+#: the difficulty levels; for paper-I (b0 = 30, l = 0.1) ``easy`` is b_inf = 5, T = 30,
+#: ``medium`` b_inf = 1, T = 60 and ``paper`` the paper's b_inf = 0.05, T = 200
+LEVELS = {"easy": Level(6.0, 3.0), "medium": Level(30.0, 6.0), "paper": Level(None, None)}
+
+
+def at_level(s: Scenario, level: str) -> Scenario:
+    """Scenario ``s`` at difficulty ``level`` (:data:`LEVELS`): ``performance.b_inf`` the
+    larger of the scenario's and ``b0/b_inf_divisor``, ``simulation.T`` the smaller of the
+    scenario's and ``horizon/l``.
+
+    Raises
+    ------
+    ValueError
+        For a level not in :data:`LEVELS`.
+    """
+    if level not in LEVELS:
+        raise ValueError(f"level must be one of {', '.join(map(repr, LEVELS))}; got {level!r}")
+    lv, pf = LEVELS[level], s.performance
+    changes = []
+    if lv.b_inf_divisor is not None and pf.b0 / lv.b_inf_divisor > pf.b_inf:
+        changes.append(("performance.b_inf", pf.b0 / lv.b_inf_divisor))
+    if lv.horizon is not None and lv.horizon / pf.l < s.simulation.T:
+        changes.append(("simulation.T", lv.horizon / pf.l))
+    return s.set_all(changes) if changes else s
 
 
 @dataclass(frozen=True)
@@ -135,7 +216,7 @@ class TrackingEnv(gym.Env):
         The command that action ±1 means (default: :func:`scales`, from the scenario's
         actuator, thrusters or vessel).
     frame_skip : int
-        Control samples per step.
+        Control samples per step (``gymnasium.make`` gives 10: :data:`RL_DEFAULTS`).
     initial : InitialDistribution or None
         The distribution of initial states (None: the scenario's own, every episode).
     reward : RewardWeights
@@ -144,15 +225,23 @@ class TrackingEnv(gym.Env):
     observation : {"raw", "normalised"}
         ``raw``: the numbers in the vessel's units (float64, unbounded); ``normalised``: each
         divided by its scale (:meth:`Scales.observation`: lengths by b1(0), angles by π, speeds
-        by the reference's speed, rates by U/L), float32, clipped to ±10.
+        by the reference's speed, rates by U/L), float32, clipped to ±10 (``gymnasium.make``
+        gives ``normalised``: :data:`RL_DEFAULTS`).
+    level : {"easy", "medium", "paper"}
+        The difficulty (:func:`at_level`): ``paper``, the default, is the scenario as given.
+
+    Raises
+    ------
+    ValueError
+        For an argument outside its allowed values, naming the argument and those values.
 
     Examples
     --------
     >>> import usvtrack.envs, gymnasium
-    >>> env = gymnasium.make("usvtrack/Tracking-v0", scenario="paper-I", frame_skip=100)
+    >>> env = gymnasium.make("usvtrack/Tracking-v0", scenario="paper-I", level="easy")
     >>> obs, info = env.reset(seed=0)
-    >>> obs.shape
-    (12,)
+    >>> obs.shape, obs.dtype, env.unwrapped.frame_skip, env.unwrapped.scenario.simulation.T
+    ((12,), dtype('float32'), 10, 30.0)
     """
 
     metadata = {"render_modes": []}
@@ -161,17 +250,17 @@ class TrackingEnv(gym.Env):
                  tau_r_max: float | None = None, frame_skip: int = 1,
                  initial: InitialDistribution | None = InitialDistribution(),
                  reward: RewardWeights = RewardWeights(), stop_at_bound: bool = True,
-                 observation: str = "raw") -> None:
-        self.scenario = scenario if isinstance(scenario, Scenario) else load_config(scenario)
+                 observation: str = "raw", level: str = "paper") -> None:
+        _check_arguments(frame_skip, observation, reward)
+        world = scenario if isinstance(scenario, Scenario) else load_config(scenario)
+        self.level = level
+        self.scenario = at_level(world, level)
         self.scales = scales(self.scenario)
         tau_u_max = self.scales.tau_u if tau_u_max is None else tau_u_max
         tau_r_max = self.scales.tau_r if tau_r_max is None else tau_r_max
-        if not (tau_u_max > 0 and tau_r_max > 0):
-            raise ValueError("tau_u_max and tau_r_max must be > 0")
-        if int(frame_skip) < 1:
-            raise ValueError("frame_skip must be an integer >= 1")
-        if observation not in ("raw", "normalised"):
-            raise ValueError("observation must be 'raw' or 'normalised'")
+        for name, value in (("tau_u_max", tau_u_max), ("tau_r_max", tau_r_max)):
+            if not value > 0:
+                raise ValueError(f"{name} must be a number > 0; got {value!r}")
         self.normalised = observation == "normalised"
         self._obs_scale = self.scales.observation()
         self.limits = (float(tau_u_max), float(tau_r_max))
@@ -202,15 +291,17 @@ class TrackingEnv(gym.Env):
         """Hold the scaled action over ``frame_skip`` samples."""
         if self.machine.state is None:
             raise RuntimeError("call reset() before step()")
-        a_u, a_r = (float(np.clip(x, -1.0, 1.0)) for x in np.asarray(action, dtype=float))
-        held = self.machine.hold(a_u * self.limits[0], a_r * self.limits[1], self.frame_skip)
-        status, trans = int(held.status), held.transmissions
+        a = np.clip(np.asarray(action, dtype=float).reshape(1, 2), -1.0, 1.0)
+        held = self.machine.hold(a[0, 0] * self.limits[0], a[0, 1] * self.limits[1],
+                                 self.frame_skip)
+        trans = np.array([held.transmissions], dtype=np.int64)
         obs, R_n = self._observe()
-        obs, reward, terminated, finite = _outcome(obs, R_n, status, (a_u, a_r), trans,
-                                                   self.weights)
-        truncated = not terminated and self._k >= self.N
-        return self.present(obs), reward, terminated, bool(truncated), self._info(
-            Status(status) if finite else Status.DIVERGED, self._k, trans)
+        obs, reward, terminated, finite = _outcome(obs[None], np.array([R_n]),
+                                                   np.array([int(held.status)]), a, trans, self)
+        truncated = not terminated[0] and self._k >= self.N
+        status = Status(int(held.status)) if finite[0] else Status.DIVERGED
+        return self.present(obs[0]), float(reward[0]), bool(terminated[0]), bool(truncated), \
+            self._info(status, self._k, held.transmissions)
 
     # ------------------------------------------------------------------ helpers
     def _draw_initial(self) -> tuple[float, ...]:
@@ -265,21 +356,65 @@ class TrackingEnv(gym.Env):
         return self._k * self.Ts
 
 
-def _outcome(obs: np.ndarray, R_n: float, status: int, action, trans, w: RewardWeights):
-    """``(obs, reward, terminated, finite)`` of one step (the reward of the module docstring,
-    on the true ``R_n``)."""
-    terminated = status != Status.OK
-    finite = bool(np.all(np.isfinite(obs))) and math.isfinite(R_n)
-    if not finite:
-        obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
-        terminated = True
-    R_n_r = min(R_n, 10.0) if math.isfinite(R_n) and finite else 10.0
-    a_u, a_r = action
-    reward = (-w.error * R_n_r * R_n_r - w.effort * (a_u * a_u + a_r * a_r)
-              - w.transmissions * (trans[0] + trans[1]) + w.margin * (1.0 - R_n_r))
-    if terminated:
-        reward -= w.failure
-    return obs, float(reward), bool(terminated), finite
+def _check_arguments(frame_skip: Any, observation: Any, reward: Any) -> None:
+    """Raise ValueError for an argument of :class:`TrackingEnv` outside its allowed values."""
+    if isinstance(frame_skip, bool) or not isinstance(frame_skip, numbers.Integral) \
+            or frame_skip < 1:
+        raise ValueError(f"frame_skip must be an integer >= 1; got {frame_skip!r}")
+    if observation not in OBSERVATIONS:
+        raise ValueError(f"observation must be one of {', '.join(map(repr, OBSERVATIONS))}; "
+                         f"got {observation!r}")
+    if not isinstance(reward, RewardWeights):
+        raise ValueError(f"reward must be a RewardWeights; got {reward!r}")
+
+
+def step_rewards(w: RewardWeights, R_n: np.ndarray, bound: np.ndarray, action: np.ndarray,
+                 trans: np.ndarray, frame_skip: int, terminated: np.ndarray) -> np.ndarray:
+    """The rewards of steps (the module docstring), one per row.
+
+    Parameters
+    ----------
+    w : RewardWeights
+    R_n : ndarray
+        The true R_n at the step's end.
+    bound : ndarray
+        ``b1(t)/b1(0)`` at the step's end, so that ``R_n bound = R_e/b1(0)``.
+    action : ndarray, shape (n, 2)
+        The actions, clipped to ``[−1, 1]``.
+    trans : ndarray, shape (n, 2)
+        The samples of the step at which each channel's quantizer sent a new value.
+    frame_skip : int
+        The samples per step.
+    terminated : ndarray of bool
+        The steps that ended their episode.
+
+    Returns
+    -------
+    ndarray
+        ``alive − error e − effort (a_u² + a_r²)/2 − transmissions s + margin (1 − R_n)``,
+        with ``e = min(R_n bound, 1)``, ``s = (n_u + n_r)/(2 frame_skip)`` and ``R_n`` capped
+        at 10, for a step that did not end its episode; ``−failure`` for one that did.
+    """
+    R = np.where(terminated, 0.0, np.clip(np.nan_to_num(R_n, nan=10.0), 0.0, 10.0))
+    error = np.minimum(R * np.where(terminated, 0.0, bound), 1.0)
+    effort = 0.5 * (action[:, 0] * action[:, 0] + action[:, 1] * action[:, 1])
+    sent = (trans[:, 0] + trans[:, 1]) / (2.0 * frame_skip)
+    inside = (w.alive - w.error * error - w.effort * effort - w.transmissions * sent
+              + w.margin * (1.0 - R))
+    return np.where(terminated, -w.failure, inside)
+
+
+def _outcome(obs: np.ndarray, R_n: np.ndarray, status: np.ndarray, action: np.ndarray,
+             trans: np.ndarray, env: TrackingEnv):
+    """``(obs, rewards, terminated, finite)`` of steps of ``env``'s world, one per row: a
+    status other than ``OK`` or a non-finite observation or R_n ends the episode (a non-finite
+    observation is then given as 0 or ±1e6)."""
+    finite = np.isfinite(obs).all(axis=1) & np.isfinite(R_n)
+    terminated = (status != int(Status.OK)) | ~finite
+    obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6)
+    bound = obs[:, _B1] / env.scenario.b1_0
+    rewards = step_rewards(env.weights, R_n, bound, action, trans, env.frame_skip, terminated)
+    return obs, rewards, terminated, finite
 
 
 class TrackingVectorEnv(gym.vector.VectorEnv):
@@ -287,8 +422,9 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
     API; an episode that ends is reset at the next step, ``NEXT_STEP`` autoreset).
 
     One compiled call (``env_advance_many`` in ``usvtrack/sim/loop.py``) advances every copy
-    over its ``frame_skip`` samples and computes all observations; rewards are vectorised.
-    Python runs per step, not per copy, except to reset a copy whose episode ended.
+    over its ``frame_skip`` samples and computes all observations; rewards are vectorised
+    (:func:`step_rewards`, the single environment's). Python runs per step, not per copy,
+    except to reset a copy whose episode ended. ``kwargs`` are :class:`TrackingEnv`'s.
     """
 
     metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
@@ -296,6 +432,9 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
     def __init__(self, num_envs: int, scenario: Scenario | str = "paper-I", **kwargs) -> None:
         from numba.typed import List
 
+        if isinstance(num_envs, bool) or not isinstance(num_envs, numbers.Integral) \
+                or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1; got {num_envs!r}")
         self.envs = [TrackingEnv(scenario, **kwargs) for _ in range(int(num_envs))]
         self.num_envs = len(self.envs)
         e = self.envs[0]
@@ -317,7 +456,15 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         self._ks[i] = env._k
         self._obs[i], self._R_n[i] = env._observe()
 
-    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+    def _reset_copy(self, i: int, seed: int | None = None) -> np.ndarray:
+        """Start copy ``i``'s next episode; its first observation as the agent gets it."""
+        self.envs[i].reset(seed=seed)
+        self._take(i)
+        return self.envs[0].present(self._obs[i].copy())
+
+    def reset(self, *, seed: int | list[int | None] | None = None,
+              options: dict | None = None):
+        """Start every copy's episode: copy ``i`` with ``seed + i`` (or ``seed[i]``)."""
         seeds = (seed if isinstance(seed, list) else
                  [None] * self.num_envs if seed is None else
                  [seed + i for i in range(self.num_envs)])
@@ -329,7 +476,10 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         self._done[:] = False
         return self.envs[0].present(self._obs.copy()), {}
 
-    def step(self, actions):
+    def _advance(self, actions) -> tuple[np.ndarray, ...]:
+        """Every copy's step, without autoreset: ``(obs, rewards, terminated, truncated,
+        status, transmissions)``, the observation as the agent gets it and ``status`` the
+        :class:`usvtrack.Status` codes (``DIVERGED`` for a non-finite observation)."""
         e = self.envs[0]
         a = np.clip(np.asarray(actions, dtype=float).reshape(self.num_envs, 2), -1.0, 1.0)
         taus = a * np.array(e.limits)
@@ -338,18 +488,23 @@ class TrackingVectorEnv(gym.vector.VectorEnv):
         A = e._args
         e._loop.env_advance_many(self._ks, e.frame_skip, self._states, taus, A.case, A.Ts, A.N,
                                  A.k_win, self._obs, self._R_n, status, trans)
-        w = e.weights
-        finite = np.isfinite(self._obs).all(axis=1) & np.isfinite(self._R_n)
-        obs = np.nan_to_num(self._obs, nan=0.0, posinf=1e6, neginf=-1e6)
-        R_n = np.where(finite, np.minimum(np.nan_to_num(self._R_n, nan=10.0), 10.0), 10.0)
-        term = (status != int(Status.OK)) | ~finite
-        rew = (-w.error * R_n * R_n - w.effort * (a * a).sum(axis=1)
-               - w.transmissions * trans.sum(axis=1) + w.margin * (1.0 - R_n)
-               - w.failure * term)
+        obs, rew, term, finite = _outcome(self._obs, self._R_n, status, a, trans, e)
+        status[~finite] = int(Status.DIVERGED)
         trunc = ~term & (self._ks >= e.N)
+        return e.present(obs), rew, term, trunc, status, trans
+
+    def info(self, i: int, status: int, trans: np.ndarray) -> dict[str, Any]:
+        """Copy ``i``'s info as :class:`TrackingEnv` gives it (``t``, ``state``, ``status``,
+        ``transmissions``) for a step that ended with ``status`` and ``trans``."""
+        return {"t": int(self._ks[i]) * self.envs[0].Ts, "state": np.array(self._states[i][0]),
+                "status": Status(int(status)).label,
+                "transmissions": (int(trans[0]), int(trans[1]))}
+
+    def step(self, actions):
+        """Every copy's step; a copy whose episode ended at the previous step is reset instead
+        (its reward 0, not terminated, not truncated)."""
+        obs, rew, term, trunc, _status, trans = self._advance(actions)
         for i in np.flatnonzero(self._done):  # NEXT_STEP autoreset: this step resets them
-            self.envs[i].reset()
-            self._take(i)
-            obs[i], rew[i], term[i], trunc[i] = self._obs[i], 0.0, False, False
+            obs[i], rew[i], term[i], trunc[i] = self._reset_copy(i), 0.0, False, False
         self._done = term | trunc
-        return e.present(obs), rew, term, trunc, {"transmissions": trans}
+        return obs, rew, term, trunc, {"transmissions": trans}
