@@ -145,6 +145,27 @@ def test_the_standard_suite_covers_what_it_promises():
     assert dict(suite.controllers["mpc"])["controller.name"] == "mpc"
 
 
+def test_the_standard_suites_gains_are_tuned_per_vessel_on_that_vessels_training_scenarios():
+    """Every tuned controller has a fragment per vessel of the held-out scenarios (the supply
+    vessel takes the paper vessel's, ``default``), and each fragment's provenance says it was
+    tuned for that vessel on training scenarios of that vessel only, none of them benchmarked."""
+    suite = load_suite("standard")
+    test = suite.of_role("test")
+    train = {sc.name: suite.vessel_of(sc) for sc in suite.of_role("train")}
+    assert not set(train) & {sc.name for sc in test}
+    for label, by in suite.gains.items():
+        assert set(by) == {"default", "cybership2", "otter"}, label
+        for key, path in by.items():
+            vessel = "paper" if key == "default" else key
+            head = (suite.root / path).read_text().splitlines()
+            assert f"--vessel {vessel} " in head[0], (label, path)
+            names = head[1].removeprefix("# training scenarios: ").split(", ")
+            assert names and all(train[n] == vessel for n in names), (label, path)
+        for sc in test:
+            assert suite.gain_set(label, suite.vessel_of(sc)) == by.get(
+                suite.vessel_of(sc), by["default"])
+
+
 def test_the_standard_suite_runs_each_scenario_again_through_rtk_gnss():
     """Each held-out scenario has a twin ``<name>-rtk``: the same changes, then the RTK grade in
     the units of its vessel (the paper's bis units, the real vessels' metres) and the filter."""
