@@ -111,6 +111,7 @@ def _cpu_has_avx2() -> bool:
         return False
 
 
+@pytest.mark.slow  # compiles the paper's block afresh, in a cache of its own: 2 min on 2 cores
 @pytest.mark.skipif(not _cpu_has_avx2(), reason="the vector width measured needs AVX2")
 def test_the_block_loops_are_vectorised(tmp_path):
     """Compiled afresh (numba does not show the code of a cached function), the controllers'

@@ -101,13 +101,14 @@ def test_an_argument_outside_its_values_is_refused_by_name(kwargs, name, allowed
 
 
 def test_the_package_imports_without_sb3_and_the_adapter_says_what_to_install():
-    """SB3 blocked (as where the sb3 extra is not installed): usvtrack.envs imports and makes
-    its environments; the adapter's module raises ImportError naming the extra."""
+    """SB3 blocked (as where the sb3 extra is not installed): usvtrack.envs and the adapter's
+    module import (the registry's every-module checks import them) and make the environments;
+    making the adapter raises ImportError naming the extra."""
     code = ("import sys; sys.modules['stable_baselines3'] = None\n"
-            "import usvtrack.envs\n"
+            "import usvtrack.envs, usvtrack.envs.sb3\n"
             "usvtrack.envs.TrackingEnv('paper-I', level='easy').reset(seed=0)\n"
             "try:\n"
-            "    usvtrack.envs.SB3VecEnv\n"
+            "    usvtrack.envs.SB3VecEnv(2, 'paper-I')\n"
             "except ImportError as e:\n"
             "    print(e)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -5,14 +5,15 @@ speaks SB3's protocol: ``reset()`` returns the observations alone (seeded by ``s
 ``step_async``/``step_wait``, and a copy whose episode ends is reset in the same step, its last
 observation in ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]``
 true when the horizon, not a failure, ended it — what SB3's ``DummyVecEnv`` of single
-:class:`TrackingEnv` s gives, step for step (tested). ``usvtrack.envs`` does not import this
-module: importing it imports SB3.
+:class:`TrackingEnv` s gives, step for step (tested). ``usvtrack.envs`` imports this module on
+first use of ``SB3VecEnv``; without SB3 it still imports, and the adapter's constructor raises
+ImportError naming the extra.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,14 +21,24 @@ from ..config import Scenario
 from ..core.status import Status
 from .tracking import RL_DEFAULTS, TrackingEnv, TrackingVectorEnv
 
+if TYPE_CHECKING:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices
+
+#: what using the adapter without Stable-Baselines3 raises
+NEEDS_SB3 = "usvtrack.envs.sb3 needs Stable-Baselines3: pip install 'usvtrack[sb3]'"
+
 try:
     from stable_baselines3.common.vec_env import VecEnv
-    from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices
-except ImportError as exc:  # pragma: no cover - the message is the point
-    raise ImportError("usvtrack.envs.sb3 needs Stable-Baselines3: pip install "
-                      "'usvtrack[sb3]'") from exc
+except ImportError:  # the module imports without SB3 (the registry's import checks do)
+    _HAVE_SB3 = False
 
-__all__ = ["SB3VecEnv"]
+    class VecEnv:  # type: ignore[no-redef]
+        """Stands in for SB3's ``VecEnv`` where Stable-Baselines3 is not installed: the
+        adapter's constructor raises ImportError naming the extra."""
+else:
+    _HAVE_SB3 = True
+
+__all__ = ["SB3VecEnv", "NEEDS_SB3"]
 
 
 class SB3VecEnv(VecEnv):
@@ -54,6 +65,8 @@ class SB3VecEnv(VecEnv):
     """
 
     def __init__(self, num_envs: int, scenario: Scenario | str = "paper-I", **kwargs) -> None:
+        if not _HAVE_SB3:
+            raise ImportError(NEEDS_SB3)
         self.venv = TrackingVectorEnv(num_envs, scenario, **{**RL_DEFAULTS, **kwargs})
         self._actions = np.zeros((self.venv.num_envs, 2), dtype=np.float32)
         super().__init__(self.venv.num_envs, self.venv.single_observation_space,
