@@ -257,7 +257,7 @@ def test_each_scenario_runs_with_the_gains_of_its_vessel(tmp_path):
     assert cell["bs", "p3"]["gains"] == "p.toml" and cell["bs", "cs2"]["gains"] == "c.toml"
     assert cell["own", "cs2"]["gains"] == "defaults"
     md = (tmp_path / "out" / "leaderboard.md").read_text()
-    assert "- `bs`: tuned: `p.toml`, `c.toml` (cybership2)" in md
+    assert "- `bs`: tuned: `p.toml` (default), `c.toml` (cybership2)" in md
     with open(tmp_path / "out" / "leaderboard.csv") as f:
         assert f.readline().strip().endswith(",verdict,gains")
 

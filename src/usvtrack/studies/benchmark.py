@@ -557,7 +557,8 @@ def _markdown(suite: Suite, rows: list[dict[str, Any]], out: Path | None = None)
         own = ("the component's defaults" + (" and the suite's settings" if len(ch) > 1
                                              else ""))
         by = suite.gains.get(label, {})
-        sets = [f"`{p}`" + ("" if v == "default" else f" ({v})") for v, p in by.items()]
+        sets = [f"`{p}`" + ("" if list(by) == ["default"] else f" ({v})")
+                for v, p in by.items()]
         if by and "default" not in by:
             sets.append(f"{own} (every other vessel)")
         L.append(f"- `{label}`: " + (f"tuned: {', '.join(sets)}" if by else own))
