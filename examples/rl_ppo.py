@@ -2,8 +2,8 @@
 
     python examples/rl_ppo.py --steps 500000 --level easy --out ppo-easy
 
-PPO — SB3's default hyper-parameters unless ``--gamma``, ``--log-std-init``, ``--batch-size``,
-``--n-steps`` or ``--normalise-reward`` say otherwise — trains on ``--envs`` copies of paper-I
+PPO — SB3's default hyper-parameters unless ``--gamma``, ``--gae-lambda``, ``--log-std-init``,
+``--batch-size``, ``--n-steps``, ``--normalise-reward`` or ``--sde`` say otherwise — trains on ``--envs`` copies of paper-I
 at ``--level`` through the vector adapter (``usvtrack.envs.sb3.SB3VecEnv``, the registered
 defaults: frame_skip 10 unless ``--frame-skip``, the normalised observation, the default
 reward). After each rollout
@@ -61,6 +61,13 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
                     help="comma-separated levels to evaluate at (default: --level and paper)")
     ap.add_argument("--normalise-reward", action="store_true",
                     help="scale the rewards by SB3's VecNormalize (the observation is already)")
+    ap.add_argument("--gae-lambda", type=float, default=0.95,
+                    help="GAE's lambda (SB3's default)")
+    ap.add_argument("--sde", action="store_true",
+                    help="generalised state-dependent exploration (SB3's use_sde; off by default)")
+    ap.add_argument("--sde-sample-freq", type=int, default=-1,
+                    help="with --sde: resample the exploration matrix every N steps (-1: once "
+                    "per rollout, SB3's default)")
     ap.add_argument("--out", default="rl-ppo", help="directory of the CSV and JSON files")
     args = ap.parse_args(argv)
     for name, value, lo in (("--steps", args.steps, 1), ("--envs", args.envs, 1),
@@ -69,6 +76,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
                             ("--frame-skip", args.frame_skip, 1)):
         if value < lo:
             ap.exit(2, f"{ap.prog}: {name} = {value}: must be an integer >= {lo}\n")
+    if not 0.0 <= args.gae_lambda <= 1.0:
+        ap.exit(2, f"{ap.prog}: --gae-lambda = {args.gae_lambda:g}: must be a number in [0, 1]\n")
     if not 0.0 < args.gamma <= 1.0:
         ap.exit(2, f"{ap.prog}: --gamma = {args.gamma:g}: must be a number in (0, 1]\n")
     args.eval_levels = list(dict.fromkeys(
@@ -111,7 +120,8 @@ def train(args: argparse.Namespace, out: Path):
     if args.normalise_reward:  # the monitor below it still records the environment's rewards
         venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=args.gamma)
     kw = dict(seed=args.seed, device="cpu", verbose=0, gamma=args.gamma, n_steps=args.n_steps,
-              batch_size=args.batch_size, policy_kwargs={"log_std_init": args.log_std_init})
+              batch_size=args.batch_size, policy_kwargs={"log_std_init": args.log_std_init},
+              gae_lambda=args.gae_lambda, use_sde=args.sde, sde_sample_freq=args.sde_sample_freq)
     model = PPO("MlpPolicy", venv, **kw)
     untrained = PPO("MlpPolicy", venv, **kw)
     untrained.policy.load_state_dict(model.policy.state_dict())
@@ -208,9 +218,12 @@ def main(argv: list[str] | None = None) -> dict:
                           f"{args.level} --envs {args.envs} --frame-skip {args.frame_skip} "
                           f"--seed {args.seed} --eval-seeds "
                           f"{args.eval_seeds} --threads {args.threads} --gamma "
-                          f"{args.gamma:g} --log-std-init {args.log_std_init:g} "
+                          f"{args.gamma:g} --gae-lambda {args.gae_lambda:g} --log-std-init "
+                          f"{args.log_std_init:g} "
                           f"--batch-size {args.batch_size} --n-steps {args.n_steps}"
                           + (" --normalise-reward" if args.normalise_reward else "")
+                          + (f" --sde --sde-sample-freq {args.sde_sample_freq}" if args.sde
+                             else "")
                           + f" --eval-levels {','.join(args.eval_levels)}",
                "usvtrack": usvtrack.__version__, "env_steps_per_s": rate,
                "learn_steps": steps, "learn_wall_s": wall, "learn_steps_per_s": steps / wall,

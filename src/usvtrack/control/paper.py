@@ -31,6 +31,7 @@ from ..core.status import D_COMPONENT, D_NONE, D_RN, OK, PP_VIOLATED, SINGULAR
 from ..models.target import los_errors
 from . import funnel
 from .guidance import sideslip
+from .hull import hull_scaled
 from .rbf import PAPER_CENTRES, PAPER_WIDTHS, RBFParams, check_network, rbf_norm
 
 __all__ = ["PaperLaw", "RobustLaw", "PaperControllerParams", "RobustControllerParams",
@@ -105,6 +106,10 @@ class PaperControllerParams(Params):
     transform: str = param("tangent", kind=str, choices=("tangent", "none"),
                            doc="'tangent': (16)-(19); 'none': the same law on R_e itself "
                            "(V1 = R_e^2/2, no prescribed bound), for comparison")
+    gain_scaling: str = param("none", kind=str, choices=("none", "authority"),
+                              doc="'authority': each loop slowed to what the hull's force "
+                              "limits deliver (docs/controllers.md, usvtrack.control.hull); "
+                              "'none': the gains as given")
     centres: tuple = param(PAPER_CENTRES, kind=tuple,
                            doc="(7)-(8) RBF network: m centres [u, v, r], one per row")
     widths: tuple = param(PAPER_WIDTHS, kind=tuple, doc="(7)-(8) RBF network: m widths sigma_j > 0")
@@ -414,6 +419,8 @@ class PaperLaw(Controller):
     @classmethod
     def kernel_params(cls, params: PaperControllerParams, scenario: Any) -> tuple:
         Ts = scenario.simulation.Ts
+        if params.gain_scaling == "authority":
+            params = hull_scaled(params, scenario, cls.nominal(params, scenario))
         return params.kernel_params() + (float(Ts),), params.rbf.kernel_params()
 
     @classmethod

@@ -50,6 +50,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..config import Scenario, load_config
+from ..control.hull import reference_speed
 from ..core.status import Status
 from ..sim.machine import LoopMachine
 
@@ -110,9 +111,7 @@ def scales(s: Scenario) -> Scales:
     """
     vessel, vp = s.component("vessel"), s.vessel
     L = vessel.length or 1.0
-    ref = s.component("reference")
-    out = ref.kernel("output")(0.0, s.eta_d0, ref.kernel_params(s.reference, s))
-    U = math.hypot(out[3], out[4]) or 0.1 * L
+    U = reference_speed(s) or 0.1 * L
     M = vessel.mass_matrix(vp)
     derived = (float(M[0, 0]) * 2 * U / (L / U)
                + float(vessel.damping_matrix(vp, (2 * U, 0.0, 0.0))[0, 0]) * 2 * U,
