@@ -2,12 +2,12 @@
 
     python examples/rl_ppo.py --steps 500000 --level easy --out ppo-easy
 
-PPO — SB3's default hyper-parameters unless ``--gamma``, ``--gae-lambda``, ``--log-std-init``,
-``--batch-size``, ``--n-steps``, ``--normalise-reward`` or ``--sde`` say otherwise — trains on ``--envs`` copies of paper-I
-at ``--level`` through the vector adapter (``usvtrack.envs.sb3.SB3VecEnv``, the registered
-defaults: frame_skip 10 unless ``--frame-skip``, the normalised observation, the default
-reward). After each rollout
-the mean return and mean episode length of the episodes that ended in it are printed and
+PPO — SB3's default hyper-parameters unless ``--gamma``, ``--gae-lambda``,
+``--log-std-init``, ``--batch-size``, ``--n-steps``, ``--normalise-reward`` or ``--sde`` say
+otherwise — trains on ``--envs`` copies of paper-I at ``--level`` through the vector adapter
+(``usvtrack.envs.sb3.SB3VecEnv``, the registered defaults: frame_skip 10 unless
+``--frame-skip``, the normalised observation, the default reward). After each rollout the mean
+return and mean episode length of the episodes that ended in it are printed and
 written to ``OUT/curve.csv``. Then the deterministic policy, the untrained policy (the same
 network before learning), the paper's law as a policy, no thrust and full astern each play the
 same ``--eval-seeds`` seeded episodes (seeds 1000, 1001, …) at each of ``--eval-levels``

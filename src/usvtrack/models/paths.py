@@ -339,9 +339,11 @@ class Lemniscate(Reference):
 # ---------------------------------------------------------------------------------------------
 #: one piece of a waypoint path per row of W values:
 #: ``[t_start, kind, x, y, a, b, c, d]`` with kind 0 (leg: start point, cos φ, sin φ, U, φ),
-#: 1 (arc: centre, radius, start angle θ0, signed rate ω, unused) or 2 (hold: last point, ψ).
+#: 1 (arc: centre, radius, start angle θ0, signed rate ω, unused), 2 (hold: last point, ψ) or
+#: 3 (brake: start point, cos φ, sin φ, the speed U it starts from, φ; the deceleration is
+#: U over the piece's duration, up to the next row's start).
 W = 8
-P_LEG, P_ARC, P_HOLD = 0.0, 1.0, 2.0
+P_LEG, P_ARC, P_HOLD, P_BRAKE = 0.0, 1.0, 2.0, 3.0
 #: turns smaller than this or closer to a reversal (rad) get a sharp corner (an arc would be
 #: imperceptible, resp. cannot fit)
 TURN_TOL = 1e-9
@@ -353,7 +355,7 @@ def _number(v) -> bool:
     return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
 
 
-def waypoint_pieces(points, corner_radius: float, U: float) -> np.ndarray:
+def waypoint_pieces(points, corner_radius: float, U: float, decel: float = 0.0) -> np.ndarray:
     """The pieces of a waypoint path as an ``(n, W)`` array (rows as documented at ``W``).
 
     Legs join the points; at each interior point with a turn of angle ``Δ`` a circular arc of
@@ -361,7 +363,9 @@ def waypoint_pieces(points, corner_radius: float, U: float) -> np.ndarray:
     shorter of the two adjacent legs (so neighbouring arcs never overlap); it is tangent to both
     legs at ``r tan(|Δ|/2)`` from the point. ``corner_radius = 0``, a reversal (|Δ| within
     ``TURN_TOL`` of π) or a turn below ``TURN_TOL`` gives a sharp corner. The last row holds
-    the last point from ``t = length/U`` on.
+    the last point from ``t = length/U`` on. With ``decel > 0`` the last leg ends in a brake
+    piece: from ``U²/(2 decel)`` before the last point the speed falls at ``decel`` to 0 at the
+    point (the caller checks that the last leg is that long: :func:`braking_distance`).
     """
     P = np.asarray(points, dtype=np.float64)
     d = np.diff(P, axis=0)
@@ -392,13 +396,19 @@ def waypoint_pieces(points, corner_radius: float, U: float) -> np.ndarray:
         arcs[i - 1] = (centre, r, th0, sign * U / r, r * abs(delta))
     rows = []
     t = 0.0
+    brake = braking_distance(U, decel)
     for i in range(m):
         seg = end[i] - start[i]
         ls = float(math.hypot(seg[0], seg[1]))
-        if ls > 0.0:
-            phi = math.atan2(u[i, 1], u[i, 0])
+        phi = math.atan2(u[i, 1], u[i, 0])
+        cruise = ls - brake if i == m - 1 and decel > 0.0 else ls
+        if cruise > 0.0:
             rows.append([t, P_LEG, start[i, 0], start[i, 1], u[i, 0], u[i, 1], U, phi])
-            t += ls / U
+            t += cruise / U
+        if i == m - 1 and decel > 0.0:
+            b = start[i] + max(cruise, 0.0) * u[i]
+            rows.append([t, P_BRAKE, b[0], b[1], u[i, 0], u[i, 1], U, phi])
+            t += U / decel
         if arcs[i] is not None:
             centre, r, th0, w, arc_len = arcs[i]
             rows.append([t, P_ARC, centre[0], centre[1], r, th0, w, 0.0])
@@ -406,6 +416,21 @@ def waypoint_pieces(points, corner_radius: float, U: float) -> np.ndarray:
     last_phi = math.atan2(u[-1, 1], u[-1, 0])
     rows.append([t, P_HOLD, P[-1, 0], P[-1, 1], last_phi, 0.0, 0.0, 0.0])
     return np.array(rows, dtype=np.float64)
+
+
+def braking_distance(U: float, decel: float) -> float:
+    """``U²/(2 decel)``, the distance to stop from ``U`` at ``decel`` (0 without braking)."""
+    return U * U / (2.0 * decel) if decel > 0.0 else 0.0
+
+
+def last_leg(points, corner_radius: float) -> float:
+    """The length of the last leg that is straight: from the end of the last corner's arc (or
+    the second-last point) to the last point."""
+    pieces = waypoint_pieces(points, corner_radius, 1.0)
+    leg = pieces[-2]
+    if leg[1] != P_LEG:
+        return 0.0
+    return float(math.hypot(points[-1][0] - leg[2], points[-1][1] - leg[3]))
 
 
 @dataclass(frozen=True)
@@ -418,6 +443,9 @@ class WaypointParams(Params):
     corner_radius: float = param(3.0, lo=0.0, hi=XY_MAX, unit="m",
                                  doc="radius of the corner arcs (0: sharp corners)")
     U: float = param(0.5, lo=0.0, lo_open=True, hi=U_MAX, unit="m/s", doc="speed along the path")
+    decel: float = param(0.0, lo=0.0, unit="m/s^2",
+                         doc="> 0: brake at this deceleration to stop at the last point "
+                         "(the last leg at least U^2/(2 decel) long); 0: stop there dead")
 
     def validate(self) -> None:
         path = f"{self.section}.points"
@@ -433,8 +461,15 @@ class WaypointParams(Params):
                 raise ConfigError(f"{path}[{j}]", _plain(pt),
                                   f"equals point {j - 1}; consecutive points must differ")
         object.__setattr__(self, "points", tuple(rows))
+        if self.decel > 0.0:
+            leg = last_leg(self.points, self.corner_radius)
+            if braking_distance(self.U, self.decel) > leg:
+                raise ConfigError(f"{self.section}.decel", self.decel,
+                                  f"must be 0 or >= U^2/(2 last leg) = "
+                                  f"{self.U * self.U / (2.0 * leg):.6g} (the last leg is "
+                                  f"{leg:.6g} m, reference.U = {self.U:g})")
         object.__setattr__(self, "_pieces",
-                           waypoint_pieces(self.points, self.corner_radius, self.U))
+                           waypoint_pieces(self.points, self.corner_radius, self.U, self.decel))
 
     def to_array(self) -> np.ndarray:
         """The pieces (:func:`waypoint_pieces`), row after row."""
@@ -466,6 +501,14 @@ def waypoints_output(t, eta_d, p):
         s = g[row + 5]
         U = g[row + 6]
         return g[row + 2] + U * tau * c, g[row + 3] + U * tau * s, g[row + 7], U * c, U * s, 0.0
+    if kind == P_BRAKE:  # constant deceleration a = U/duration to rest at the last point
+        c = g[row + 4]
+        s = g[row + 5]
+        U = g[row + 6]
+        a = U / (g[row + W] - g[row])
+        v = U - a * tau
+        d = U * tau - 0.5 * a * tau * tau
+        return g[row + 2] + d * c, g[row + 3] + d * s, g[row + 7], v * c, v * s, 0.0
     if kind == P_ARC:
         r = g[row + 4]
         w = g[row + 6]
@@ -494,7 +537,10 @@ class Waypoints(Reference):
     legs; with ``corner_radius = 0`` (or a reversal) the corner is sharp and ``ψ_d`` jumps there.
     The speed is ``U`` on legs and arcs (``ψ̇_d = ±U/r`` on an arc). After the last point is
     reached, at ``t = length/U``, the reference **stops**: it holds the last point with zero
-    speed and the last leg's heading. Before t = 0 the first leg extends backwards.
+    speed and the last leg's heading — dead, from ``U`` in one instant, unless ``decel > 0``:
+    then it brakes at ``decel`` over the last ``U²/(2 decel)`` of the last leg and reaches the
+    point at rest ``U/(2 decel)`` later than at full speed. Before t = 0 the first leg extends
+    backwards.
     """
 
     name = "waypoints"

@@ -1,0 +1,128 @@
+"""Is a scenario's reference one its vessel can follow? The vessel's envelope against what the
+reference asks (docs/benchmark.md, "Inside each vessel's envelope").
+
+The **envelope** of the scenario's vessel, with its own parameters, under its force limits
+(:meth:`usvtrack.Scenario.command_limits`: the actuator's, else the thrusters'):
+
+* ``u_max``: the top steady surge speed, ``d11(u_max) u_max = τ_u,max``, from the model's own
+  damping (:func:`usvtrack.control.hull.top_rate`);
+* ``a_ahead = τ_u,max/m11``: the largest surge acceleration from rest; ``a_brake = d11(V) V/m11``
+  at the reference's top speed ``V``: the deceleration of coasting with no thrust at all (a
+  lower bound of what braking gives: astern thrust adds to it);
+* ``r_turn``: the steady turning rate at the reference's top speed under the largest yaw moment,
+  measured by the turning-circle manoeuvre (:mod:`usvtrack.studies.manoeuvre`: the surge force
+  that holds the speed, then the moment), ``2 V_s/D_s`` from its steady diameter and speed.
+
+A vessel without force limits (the paper's, the supply vessel) has an unbounded envelope.
+What the **reference** asks, sampled every ``dt`` over the scenario's horizon: its top speed
+over ground ``V = max |ṗ_d|``, its top turning rate ``max |ψ̇_d|``, and its largest gain and
+loss of speed per second (a dead stop from 1.5 m/s shows as 1.5/dt). The reference is inside
+the envelope when ``V ≤ u_max``, ``|ψ̇_d| ≤ r_turn``, its speed gains ``≤ a_ahead`` and its
+speed losses ``≤ a_brake``: each demand a vessel holding the reference could meet in steady
+motion. The prescribed bound is stated relative to the hull: ``b0/L``, ``b_inf/L`` and the
+bound's time constant ``1/l`` in the time the hull needs to travel its length at top speed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..control.hull import top_rate
+from ..control.openloop import OpenLoopParams
+from ..sim.simulate import simulate
+from .manoeuvre import scenario as manoeuvre_scenario
+from .manoeuvre import turning_numbers
+
+__all__ = ["Envelope", "Demand", "envelope", "demand", "check"]
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """What the vessel can do (the module docstring); ``inf`` where it has no limit."""
+
+    u_max: float
+    a_ahead: float
+    a_brake: float
+    r_turn: float
+    length: float
+
+
+@dataclass(frozen=True)
+class Demand:
+    """What the reference asks over the horizon (the module docstring)."""
+
+    V: float  #: top speed over ground
+    r: float  #: top |ψ̇_d|
+    gain: float  #: largest speed gain per second
+    loss: float  #: largest speed loss per second
+    loss_at: float  #: when the largest loss happens (nan: the speed never falls)
+
+
+def demand(s: Any, dt: float = 0.05) -> Demand:
+    """The reference's demands over ``[0, T]``, sampled every ``dt``."""
+    ref = s.component("reference")
+    pr = ref.kernel_params(s.reference, s)
+    out = ref.kernel("output")
+    t = np.arange(0.0, s.simulation.T + 0.5 * dt, dt)
+    rows = np.array([out(float(tk), s.eta_d0, pr) for tk in t])
+    V = np.hypot(rows[:, 3], rows[:, 4])
+    dV = np.diff(V) / dt
+    k = int(np.argmin(dV)) if dV.size else 0
+    gain = _tiny(float(dV.max())) if dV.size else 0.0
+    loss = _tiny(float(-dV.min())) if dV.size else 0.0
+    return Demand(float(V.max()), float(np.abs(rows[:, 5]).max()), gain, loss,
+                  float(t[k + 1]) if loss > 0.0 else math.nan)
+
+
+def _tiny(x: float) -> float:
+    """``x``, or 0 where it is below rounding (a constant speed differenced) or negative."""
+    return x if x > 1e-9 else 0.0
+
+
+def envelope(s: Any, V: float) -> Envelope:
+    """The envelope of scenario ``s``'s vessel, turning and braking at speed ``V``."""
+    vessel, vp = s.component("vessel"), s.vessel
+    L = float(vessel.length or 1.0)
+    tau_u, tau_r = s.command_limits()
+    m11 = float(vessel.mass_matrix(vp)[0, 0])
+    d11 = lambda u: float(vessel.damping_matrix(vp, (u, 0.0, 0.0))[0, 0])  # noqa: E731
+    u_max = a_ahead = a_brake = r_turn = math.inf
+    if tau_u is not None:
+        u_max = top_rate(tau_u, d11)
+        a_ahead = tau_u / m11
+        a_brake = d11(V) * V / m11
+    if tau_r is not None and V > 0.0:
+        r_turn = turning_rate(s, V, tau_r)
+    return Envelope(u_max, a_ahead, a_brake, r_turn, L)
+
+
+def turning_rate(s: Any, V: float, tau_r: float) -> float:
+    """The steady turning rate of ``s``'s vessel (its own parameters) at speed ``V`` under the
+    yaw moment ``tau_r`` (the turning-circle manoeuvre)."""
+    vessel, vp = s.component("vessel"), s.vessel
+    m = manoeuvre_scenario(s.component_name("vessel"), "turning-circle", speed=V, tau_r=tau_r)
+    hold = float(vessel.damping_matrix(vp, (V, 0.0, 0.0))[0, 0]) * V
+    m = m.replace(vessel=vp, controller=OpenLoopParams(tau_u=hold, tau_r=tau_r))
+    nums = turning_numbers(simulate(m))
+    if nums["steady_diameter"] is None:
+        return math.nan
+    return 2.0 * nums["steady_speed"] / nums["steady_diameter"]
+
+
+def check(s: Any, dt: float = 0.05) -> dict[str, Any]:
+    """The envelope, the demands and their verdicts for scenario ``s``: ``inside`` is True when
+    every demand is within the envelope; ``outside`` lists the ones that are not."""
+    d = demand(s, dt)
+    e = envelope(s, d.V)
+    perf = s.performance
+    tests = {"speed": (d.V, e.u_max), "turn rate": (d.r, e.r_turn),
+             "acceleration": (d.gain, e.a_ahead), "deceleration": (d.loss, e.a_brake)}
+    outside = [name for name, (ask, can) in tests.items() if not ask <= can]
+    L, time_L = e.length, e.length / e.u_max if math.isfinite(e.u_max) else math.nan
+    return {"scenario": s.name, "envelope": e, "demand": d, "outside": outside,
+            "inside": not outside, "b0_per_L": perf.b0 / L, "b_inf_per_L": perf.b_inf / L,
+            "bound_time_per_L_time": (1.0 / perf.l) / time_L if perf.l > 0 else math.inf}
