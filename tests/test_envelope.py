@@ -90,3 +90,20 @@ def test_every_benchmark_scenario_is_inside_its_envelope():
         assert c["inside"], (spec.name, c["outside"], c["demand"], c["envelope"])
         decided += 1
     assert decided >= 16
+
+
+def test_stopping_distance_closed_form():
+    """The Otter, linear surge damping X_u, full astern 2 thrust_min: with a shaft that follows
+    at once (T_n = 1e-4 s) the distance is m11/X_u (V − T/X_u ln(1 + X_u V/T)); the real shaft
+    (0.1 s) adds at most V times twice its time constant."""
+    from usvtrack.studies.envelope import stopping_distance
+
+    s = preset("otter-waypoints-gauss-markov")
+    V, X_u, T = 1.5, s.vessel.X_u, 2 * s.thruster.thrust_min
+    m11 = float(s.component("vessel").mass_matrix(s.vessel)[0, 0])
+    closed = m11 / X_u * (V - T / X_u * math.log(1 + X_u * V / T))
+    fast = stopping_distance(s.set("thruster.T_n", 1e-4), V)
+    assert fast == pytest.approx(closed, abs=V * 2e-3)
+    real = stopping_distance(s, V)
+    assert closed < real < closed + V * 2 * s.thruster.T_n
+    assert envelope(s, V).stop == real

@@ -443,7 +443,7 @@ class WaypointParams(Params):
     corner_radius: float = param(3.0, lo=0.0, hi=XY_MAX, unit="m",
                                  doc="radius of the corner arcs (0: sharp corners)")
     U: float = param(0.5, lo=0.0, lo_open=True, hi=U_MAX, unit="m/s", doc="speed along the path")
-    decel: float = param(0.0, lo=0.0, unit="m/s^2",
+    decel: float = param(0.0, lo=0.0, hi=10.0, unit="m/s^2",
                          doc="> 0: brake at this deceleration to stop at the last point "
                          "(the last leg at least U^2/(2 decel) long); 0: stop there dead")
 

@@ -11,7 +11,10 @@ The **envelope** of the scenario's vessel, with its own parameters, under its fo
   lower bound of what braking gives: astern thrust adds to it);
 * ``r_turn``: the steady turning rate at the reference's top speed under the largest yaw moment,
   measured by the turning-circle manoeuvre (:mod:`usvtrack.studies.manoeuvre`: the surge force
-  that holds the speed, then the moment), ``2 V_s/D_s`` from its steady diameter and speed.
+  that holds the speed, then the moment), ``2 V_s/D_s`` from its steady diameter and speed;
+* ``stop``: the distance the vessel runs from the reference's top speed with full astern from
+  the first sample (open loop, the scenario's own thrusters and actuator, no disturbance): what
+  a dead stop of the reference costs at the least.
 
 A vessel without force limits (the paper's, the supply vessel) has an unbounded envelope.
 What the **reference** asks, sampled every ``dt`` over the scenario's horizon: its top speed
@@ -49,6 +52,7 @@ class Envelope:
     a_brake: float
     r_turn: float
     length: float
+    stop: float
 
 
 @dataclass(frozen=True)
@@ -91,13 +95,30 @@ def envelope(s: Any, V: float) -> Envelope:
     m11 = float(vessel.mass_matrix(vp)[0, 0])
     d11 = lambda u: float(vessel.damping_matrix(vp, (u, 0.0, 0.0))[0, 0])  # noqa: E731
     u_max = a_ahead = a_brake = r_turn = math.inf
+    stop = 0.0
     if tau_u is not None:
         u_max = top_rate(tau_u, d11)
         a_ahead = tau_u / m11
         a_brake = d11(V) * V / m11
+        stop = stopping_distance(s, V)
     if tau_r is not None and V > 0.0:
         r_turn = turning_rate(s, V, tau_r)
-    return Envelope(u_max, a_ahead, a_brake, r_turn, L)
+    return Envelope(u_max, a_ahead, a_brake, r_turn, L, stop)
+
+
+def stopping_distance(s: Any, V: float, T: float = 30.0) -> float:
+    """How far scenario ``s``'s vessel runs from speed ``V`` (heading 0, at rest otherwise)
+    with full astern from the first sample: the commanded surge force far beyond every limit,
+    through the scenario's own actuator and thrusters; no disturbance."""
+    tau_u, _ = s.command_limits()
+    m = s.set_all([("controller.name", "open-loop"), ("controller.tau_u", -100.0 * tau_u),
+                   ("controller.tau_r", 0.0), ("disturbance.kind", "none"),
+                   ("initial.x", 0.0), ("initial.y", 0.0), ("initial.psi", 0.0),
+                   ("initial.u", V), ("initial.v", 0.0), ("initial.r", 0.0),
+                   ("simulation.T", T)])
+    res = simulate(m)
+    i = np.flatnonzero(res["u"] <= 0.0)
+    return float(res["x"][i[0]]) if i.size else math.inf
 
 
 def turning_rate(s: Any, V: float, tau_r: float) -> float:
