@@ -107,3 +107,25 @@ def test_stopping_distance_closed_form():
     real = stopping_distance(s, V)
     assert closed < real < closed + V * 2 * s.thruster.T_n
     assert envelope(s, V).stop == real
+
+
+def test_the_command_line(tmp_path):
+    """`usvtrack envelope`: a report, exit 1 outside, 0 inside; bad input one line, exit 2."""
+    import subprocess
+    import sys
+
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "usvtrack", "envelope", *args],
+                              capture_output=True, text=True, timeout=600, cwd=tmp_path)
+
+    out = cli("otter-waypoints-gauss-markov")
+    assert out.returncode == 1, out.stderr
+    assert "outside (deceleration)" in out.stdout and "30 m/s² at t = 102.1 s" in out.stdout
+    assert "stops in 0.5734 m" in out.stdout
+    inside = cli("paper-I")
+    assert inside.returncode == 0 and "inside" in inside.stdout
+    for bad in (("nosuch.toml",), ("cs2-circle", "--dt", "0")):
+        r = cli(*bad)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert "Traceback" not in r.stderr
+    assert list(tmp_path.iterdir()) == []  # nothing made

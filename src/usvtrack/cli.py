@@ -226,6 +226,14 @@ def _parser() -> argparse.ArgumentParser:
     fe.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     fe.add_argument("--no-progress", action="store_true", help="no progress output")
 
+    en = sub.add_parser("envelope", help="is a scenario's reference inside its vessel's "
+                        "envelope? speed, turning rate, speed gains and losses against what "
+                        "the vessel can do under its force limits (exit 1 when outside)")
+    en._sub = "envelope"
+    en.add_argument("config", help="scenario TOML file, or a preset name")
+    en.add_argument("--dt", type=_positive_float, default=0.05, metavar="S",
+                    help="the reference's sampling interval [s]")
+
     mv = sub.add_parser("manoeuvre", help="a turning circle or zig-zag of a vessel model: "
                         "figures and the usual numbers")
     mv._sub = "manoeuvre"
@@ -493,6 +501,12 @@ def _dispatch(args: argparse.Namespace) -> int:
         return 0 if r.ok else 1
     if args.cmd == "feasibility":
         return _feasibility(args, cfg)
+    if args.cmd == "envelope":
+        from .studies.envelope import check, report
+
+        c = check(cfg.load_config(args.config), args.dt)
+        print(report(c))
+        return 0 if c["inside"] else 1
     if args.cmd == "manoeuvre":
         from .studies.manoeuvre import manoeuvre
 

@@ -40,7 +40,7 @@ from ..sim.simulate import simulate
 from .manoeuvre import scenario as manoeuvre_scenario
 from .manoeuvre import turning_numbers
 
-__all__ = ["Envelope", "Demand", "envelope", "demand", "check"]
+__all__ = ["Envelope", "Demand", "envelope", "demand", "check", "report"]
 
 
 @dataclass(frozen=True)
@@ -144,6 +144,34 @@ def check(s: Any, dt: float = 0.05) -> dict[str, Any]:
              "acceleration": (d.gain, e.a_ahead), "deceleration": (d.loss, e.a_brake)}
     outside = [name for name, (ask, can) in tests.items() if not ask <= can]
     L, time_L = e.length, e.length / e.u_max if math.isfinite(e.u_max) else math.nan
-    return {"scenario": s.name, "envelope": e, "demand": d, "outside": outside,
+    return {"scenario": s.name, "vessel": s.component_name("vessel"),
+            "units": {q: s.component("vessel").unit(q) for q in ("length", "speed", "rate")},
+            "envelope": e, "demand": d, "outside": outside,
             "inside": not outside, "b0_per_L": perf.b0 / L, "b_inf_per_L": perf.b_inf / L,
             "bound_time_per_L_time": (1.0 / perf.l) / time_L if perf.l > 0 else math.inf}
+
+
+def report(c: dict[str, Any]) -> str:
+    """What :func:`check` found, as lines for a terminal."""
+    e, d, u = c["envelope"], c["demand"], c["units"]
+    acc = u["speed"] + "²"
+    verdict = "inside" if c["inside"] else "outside (" + ", ".join(c["outside"]) + ")"
+
+    def can(x: float, unit: str) -> str:
+        return "no force limit" if not math.isfinite(x) else f"{x:.4g} {unit}"
+
+    at = f" at t = {d.loss_at:.4g} s" if math.isfinite(d.loss_at) else ""
+    lines = [f"{c['scenario']} (vessel {c['vessel']}, L = {e.length:g} {u['length']}): the "
+             f"reference is {verdict} the vessel's envelope",
+             f"  speed         {d.V:.4g} {u['speed']}; top steady speed {can(e.u_max, u['speed'])}",
+             f"  turning rate  {d.r:.4g} {u['rate']}; steady turn at that speed "
+             f"{can(e.r_turn, u['rate'])}",
+             f"  speed gain    {d.gain:.4g} {acc}; from rest {can(e.a_ahead, acc)}",
+             f"  speed loss    {d.loss:.4g} {acc}{at}; coasting {can(e.a_brake, acc)}"]
+    if e.stop:
+        lines.append(f"  full astern from {d.V:.4g} {u['speed']} stops in {e.stop:.4g} "
+                     f"{u['length']}")
+    ratio = c["bound_time_per_L_time"]
+    lines.append(f"  bound         b0 = {c['b0_per_L']:.4g} L, b_inf = {c['b_inf_per_L']:.4g} L"
+                 + (f", 1/l = {ratio:.4g} L/u_max" if math.isfinite(ratio) else ""))
+    return "\n".join(lines)
