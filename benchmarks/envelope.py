@@ -26,13 +26,7 @@ def scenarios(args: list[str]):
     if "--presets" in args:
         return [(name, preset(name)) for name in PRESETS]
     suite = load_suite(args[0] if args else "standard")
-    out = []
-    for sc in suite.of_role("test"):
-        s = suite.base_of(sc).set_all(list(sc.changes))
-        if suite.horizon is not None:
-            s = s.set("simulation.T", suite.horizon)
-        out.append((sc.name, s))
-    return out
+    return [(sc.name, suite.scenario_of(sc)) for sc in suite.of_role("test")]
 
 
 def main(args: list[str]) -> None:

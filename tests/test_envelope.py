@@ -83,10 +83,7 @@ def test_every_benchmark_scenario_is_inside_its_envelope():
     suite = load_suite("standard")
     decided = 0
     for spec in suite.of_role("test"):
-        s = suite.base_of(spec).set_all(list(spec.changes))
-        if suite.horizon is not None:
-            s = s.set("simulation.T", suite.horizon)
-        c = check(s)
+        c = check(suite.scenario_of(spec))
         assert c["inside"], (spec.name, c["outside"], c["demand"], c["envelope"])
         decided += 1
     assert decided >= 16

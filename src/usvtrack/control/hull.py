@@ -37,7 +37,8 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any
 
-__all__ = ["Authority", "authority", "hull_scaled", "reference_speed", "top_rate"]
+__all__ = ["Authority", "authority", "damping_along", "hull_scaled", "reference_speed",
+           "top_rate"]
 
 #: rates and leakages of each channel's adaptive laws: (β̂ rate, β̂ leak, D̂ rate, D̂ leak,
 #: λ̂ rate, λ̂ leak), surge (34)-(36) and yaw (57)-(59)
@@ -49,6 +50,19 @@ def reference_speed(s: Any) -> float:
     ref = s.component("reference")
     out = ref.kernel("output")(0.0, s.eta_d0, ref.kernel_params(s.reference, s))
     return math.hypot(out[3], out[4])
+
+
+def damping_along(s: Any, axis: int) -> Any:
+    """``x -> d_ii(x)`` of scenario ``s``'s vessel along one body axis (0 surge, 2 yaw), at
+    rest in the others: ``d_ii(x) x`` is the damping force of that motion."""
+    vessel, vp = s.component("vessel"), s.vessel
+
+    def d(x: float) -> float:
+        nu = [0.0, 0.0, 0.0]
+        nu[axis] = x
+        return float(vessel.damping_matrix(vp, tuple(nu))[axis, axis])
+
+    return d
 
 
 def top_rate(force: float, damping: Any, hi: float = 1e3) -> float:
@@ -101,18 +115,17 @@ def authority(params: Any, s: Any, nominal: tuple[float, float, float]) -> Autho
     """The rule's numbers for the law's parameters ``params`` on scenario ``s``, with the law's
     nominal ``(m11, m22, m33)``."""
     m11, _, m33 = nominal
-    vessel, vp = s.component("vessel"), s.vessel
     tau_u, tau_r = s.command_limits()
     U = reference_speed(s)
     u_max = r_max = math.inf
     sigma_u = sigma_r = 1.0
     k3 = params.k3
     if tau_u is not None:
-        u_max = top_rate(tau_u, lambda u: float(vessel.damping_matrix(vp, (u, 0.0, 0.0))[0, 0]))
+        u_max = top_rate(tau_u, damping_along(s, 0))
         if U > 0.0:
             sigma_u = min(1.0, tau_u / (m11 * _lambda_max(params, "u") * params.k2 * U))
     if tau_r is not None:
-        r_max = top_rate(tau_r, lambda r: float(vessel.damping_matrix(vp, (0.0, 0.0, r))[2, 2]))
+        r_max = top_rate(tau_r, damping_along(s, 2))
         k3 = min(k3, r_max / (math.pi / 2))
         sigma_r = min(1.0, tau_r / (m33 * _lambda_max(params, "r") * params.k4 * r_max))
     return Authority(U, tau_u, tau_r, u_max, r_max, sigma_u, sigma_r, k3)
@@ -127,13 +140,12 @@ def hull_scaled(params: Any, s: Any, nominal: tuple[float, float, float]) -> Any
     for channel, sigma in (("u", a.sigma_u), ("r", a.sigma_r)):
         eps = "eps1" if channel == "u" else "eps2"
         new[eps] = getattr(params, eps) / (sigma * sigma)
-        b_rate, b_leak, d_rate, d_leak, l_rate, l_leak = _ADAPT[channel]
+        b_rate, b_leak, d_rate, d_leak, _l_rate, l_leak = _ADAPT[channel]  # λ̂'s rate stays
         new[b_rate] = sigma * sigma * getattr(params, b_rate)
         new[d_rate] = sigma * sigma * getattr(params, d_rate)
         new[b_leak] = getattr(params, b_leak) / sigma
         new[d_leak] = getattr(params, d_leak) / sigma
         new[l_leak] = sigma * getattr(params, l_leak)
-        new[l_rate] = getattr(params, l_rate)
     if all(new[k] == getattr(params, k) for k in new):
         return params
     return replace(params, **new)

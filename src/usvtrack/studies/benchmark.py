@@ -112,9 +112,15 @@ class Suite:
         """The scenario's base as a Scenario (a preset, or a file relative to the suite)."""
         return _base_scenario(sc.base, self.root)
 
+    def scenario_of(self, sc: SuiteScenario):
+        """The scenario as its study runs it, before the controller and the quantizers: its
+        base, its changes, then the suite's horizon (:func:`study_text`)."""
+        s = self.base_of(sc).set_all(list(sc.changes))
+        return s.set("simulation.T", self.horizon) if self.horizon else s
+
     def vessel_of(self, sc: SuiteScenario) -> str:
         """The vessel model of a scenario (its base with its changes)."""
-        return self.base_of(sc).set_all(list(sc.changes)).component_name("vessel")
+        return self.scenario_of(sc).component_name("vessel")
 
     def gain_set(self, label: str, vessel: str) -> str | None:
         """The fragment a controller runs with on vessel model ``vessel``: its own, else the

@@ -34,8 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control.hull import top_rate
-from ..control.openloop import OpenLoopParams
+from ..control.hull import damping_along, top_rate
 from ..sim.simulate import simulate
 from .manoeuvre import scenario as manoeuvre_scenario
 from .manoeuvre import turning_numbers
@@ -93,7 +92,7 @@ def envelope(s: Any, V: float) -> Envelope:
     L = float(vessel.length or 1.0)
     tau_u, tau_r = s.command_limits()
     m11 = float(vessel.mass_matrix(vp)[0, 0])
-    d11 = lambda u: float(vessel.damping_matrix(vp, (u, 0.0, 0.0))[0, 0])  # noqa: E731
+    d11 = damping_along(s, 0)
     u_max = a_ahead = a_brake = r_turn = math.inf
     stop = 0.0
     if tau_u is not None:
@@ -124,10 +123,8 @@ def stopping_distance(s: Any, V: float, T: float = 30.0) -> float:
 def turning_rate(s: Any, V: float, tau_r: float) -> float:
     """The steady turning rate of ``s``'s vessel (its own parameters) at speed ``V`` under the
     yaw moment ``tau_r`` (the turning-circle manoeuvre)."""
-    vessel, vp = s.component("vessel"), s.vessel
-    m = manoeuvre_scenario(s.component_name("vessel"), "turning-circle", speed=V, tau_r=tau_r)
-    hold = float(vessel.damping_matrix(vp, (V, 0.0, 0.0))[0, 0]) * V
-    m = m.replace(vessel=vp, controller=OpenLoopParams(tau_u=hold, tau_r=tau_r))
+    m = manoeuvre_scenario(s.component_name("vessel"), "turning-circle", speed=V, tau_r=tau_r,
+                           params=s.vessel)
     nums = turning_numbers(simulate(m))
     if nums["steady_diameter"] is None:
         return math.nan

@@ -44,8 +44,10 @@ DEFAULTS = {"paper": (0.5, 0.002), "supply": (0.5, 0.002), "cybership2": (0.5, 0
 
 
 def scenario(model: str, kind: str, speed: float | None = None, tau_r: float | None = None,
-             angle_deg: float = 10.0, T: float | None = None, Ts: float = 0.01) -> Scenario:
-    """The scenario of a manoeuvre (see the module docstring)."""
+             angle_deg: float = 10.0, T: float | None = None, Ts: float = 0.01,
+             params: Any = None) -> Scenario:
+    """The scenario of a manoeuvre (see the module docstring), of the model with ``params``
+    (None: its defaults)."""
     if kind not in KINDS:
         raise ConfigError("MANOEUVRE", kind, f"must be one of {', '.join(KINDS)}")
     comp = VESSELS.get(model, "MODEL")
@@ -54,7 +56,7 @@ def scenario(model: str, kind: str, speed: float | None = None, tau_r: float | N
     tr = tr_default if tau_r is None else float(tau_r)
     if not u0 > 0:
         raise ConfigError("--speed", u0, "must be a number > 0")
-    params = comp.params_class()
+    params = comp.params_class() if params is None else params
     tau_u = float(comp.damping_matrix(params, (u0, 0.0, 0.0))[0, 0] * u0)  # holds u0
     ctrl = (OpenLoopParams(tau_u=tau_u, tau_r=tr) if kind == "turning-circle"
             else ZigZagParams(tau_u=tau_u, tau_r=tr, angle=math.radians(angle_deg)))
