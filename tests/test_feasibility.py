@@ -217,3 +217,41 @@ base = "cs2-circle"
     assert row["status"] == "saturated"
     assert "✗ saturated†" in md
     assert "| paper | 0 (0 %) | 0 (0 %) | 1 | 1 |" in md
+
+
+def test_a_plan_keeps_its_headroom_on_each_side_of_the_point_nearest_zero():
+    from usvtrack.studies.feasibility import _kept
+
+    lo, hi = _kept(np.array([-2.0, 0.0, 0.5, -3.0]), np.array([2.0, 4.0, 2.5, -1.0]), 0.3)
+    # ±L -> ±0.7 L; [0, h] -> [0, 0.7 h]; a range off zero keeps its end nearest zero
+    np.testing.assert_allclose(lo, [-1.4, 0.0, 0.5, -2.4])
+    np.testing.assert_allclose(hi, [1.4, 2.8, 0.5 + 0.7 * 2.0, -1.0])
+    np.testing.assert_allclose(_kept(-1.0, 1.0, 0.0), (-1.0, 1.0))
+
+
+def test_where_no_nominal_plan_survives_the_quantizer_a_robust_plan_is_the_witness(tmp_path):
+    # the stress study's `actuator` family, case 170 (tau_r_max = 0.165 N m behind the HLQ,
+    # whose highest level reachable under it is 0.146): the nominal plans use the whole yaw
+    # moment and race to 5 m/s, and their replays leave the funnel within seconds; the robust
+    # plan (30 % headroom, the reference's speed, a tighter LQR) is kept by its replay
+    from usvtrack.studies.montecarlo import stress_text
+    from usvtrack.studies.study import loads_study
+
+    s = loads_study(stress_text("actuator", base="robust-I")).case(170)[0]
+    assert s.actuator.tau_r_max == pytest.approx(0.1653, abs=1e-4)
+    doc = feasibility(s, tmp_path, horizon=20.0, grid=0.672)
+    nominal = [r for r in doc["rounds"] if r["plan"] == "nominal"]
+    assert len(nominal) == 3 and all(r["replay_max_R_n"] > 1.0 for r in nominal)
+    assert doc["verdict"] == "feasible" and doc["solver"]["plan"] == "robust"
+    r = usvtrack.simulate(load_config(tmp_path / "witness.toml"))
+    assert r.status == "ok" and r.summary["max_R_n"] == doc["witness"]["max_R_n"] < 1.0
+    # the plans themselves: the nominal one rides the yaw limit, the robust one keeps 30 % off
+    from usvtrack.studies.feasibility import NOMINAL, ROBUST, solve, world
+
+    horizon, grid, N = check_options(s, 20.0, 0.672)
+    w = world(s, grid, N)
+    lim = np.array([s.actuator.tau_u_max, s.actuator.tau_r_max])
+    peak = {k.name: np.max(np.abs(solve(s, w, grid, N, kind=k).U), axis=1) / lim
+            for k in (NOMINAL, ROBUST)}
+    assert peak["nominal"][1] > 0.99
+    assert np.all(peak["robust"] <= 0.7 + 1e-6)

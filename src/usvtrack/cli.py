@@ -221,8 +221,8 @@ def _parser() -> argparse.ArgumentParser:
     fe.add_argument("--margin", type=_fraction, default=0.1,
                     help="the optimiser keeps R_e <= (1 - margin) b1")
     fe.add_argument("--rounds", type=_positive_int, default=3, metavar="N",
-                    help="solve-track-replay rounds at most (the replay's force error fed "
-                    "into the next solve)")
+                    help="solve-track-replay rounds at most per kind of plan, nominal then "
+                    "robust (the replay's force error fed into the next solve)")
     fe.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     fe.add_argument("--no-progress", action="store_true", help="no progress output")
 

@@ -27,7 +27,9 @@ b1`` at every substep. The objective, ``mean (R_e/b1)²`` plus a small penalty o
 of the command, puts the witness in the middle of the funnel, where the approximations of the
 NLP (below) are least likely to push its replay out of it. The replay's force error
 (applied − planned: quantization, shaft lags, lost packets) is fed back as a known input
-error into the next solve, warm started, for up to ``rounds`` rounds.
+error into the next solve, warm started, for up to ``rounds`` rounds. If no replay keeps the
+bound, the same rounds are run with a *robust* plan (:data:`ROBUST`): 30 % of every limit
+left to the feedback, no faster over ground than the reference needs, followed more tightly.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ from ..core.params import ConfigError
 
 __all__ = ["World", "world", "speed_envelope", "reach", "certificate", "solve", "replay_scenario",
            "feasibility", "check_options", "verdict_key", "cached_verdict", "MARGIN",
-           "INTERVALS", "SUBSTEPS", "ROUNDS"]
+           "INTERVALS", "SUBSTEPS", "ROUNDS", "PlanKind", "PLAN_KINDS"]
 
 #: default relative margin of the path constraint: R_e ≤ (1 − MARGIN) b1 in the NLP
 MARGIN = 0.1
@@ -63,6 +65,34 @@ EFFORT = 1e-5
 #: the share of the bound (and of each state's scale) the tracking LQR trades for a whole
 #: command scale (:func:`tvlqr`)
 TRACK_SHARE = 0.05
+
+
+@dataclass(frozen=True)
+class PlanKind:
+    """How a plan is made and followed (docs/feasibility.md, "Two kinds of plan").
+
+    ``headroom``: the share of each command limit and actuator range the plan leaves unused,
+    for the tracking feedback and the chain's errors; ``relative_speed``: the weight of the
+    squared velocity over ground relative to the reference's (per the reference's speed
+    scale, squared) in the objective; ``track_share``: :data:`TRACK_SHARE` of its tracking LQR.
+    """
+
+    name: str
+    headroom: float
+    relative_speed: float
+    track_share: float
+
+
+#: the plan of the optimum: the whole of the limits, the middle of the funnel
+NOMINAL = PlanKind("nominal", 0.0, 0.0, TRACK_SHARE)
+#: tried when no nominal plan's replay keeps the bound: 30 % of every limit left to the
+#: feedback, no faster over ground than the reference needs, followed 5× more tightly. Measured
+#: on the stress study's `actuator` family (docs/feasibility.md): a plan that uses the whole
+#: yaw moment, or races at the unstable speeds the funnel's middle asks for, is lost by its
+#: replay behind a quantizer whose highest level lies 11 % under the limit
+ROBUST = PlanKind("robust", 0.3, 1.0, 0.01)
+#: the kinds :func:`feasibility` tries, in order, each for up to ``rounds`` rounds
+PLAN_KINDS = (NOMINAL, ROBUST)
 #: IPOPT's options (https://coin-or.github.io/Ipopt/OPTIONS.html)
 IPOPT = {"max_iter": 500, "print_level": 0, "sb": "yes", "tol": 1e-6, "acceptable_tol": 1e-4,
          "mu_strategy": "adaptive"}
@@ -284,6 +314,8 @@ class Plan:
     wall_s: float
     #: the gains of the time-varying LQR about the plan (N×2×6), :func:`tvlqr`
     K: np.ndarray
+    #: how the plan was made (:class:`PlanKind`)
+    kind: PlanKind = NOMINAL
 
 
 def _start(scenario: Any) -> np.ndarray:
@@ -328,11 +360,34 @@ def _scales(scenario: Any, w: World, U: np.ndarray) -> tuple[np.ndarray, np.ndar
     return Sx, Su
 
 
+def _kept(lo: Any, hi: Any, headroom: float) -> tuple[Any, Any]:
+    """The range ``[lo, hi]`` less ``headroom`` of its extent on each side of its point
+    nearest zero (``±L`` becomes ``±(1 − headroom) L``; ``[0, hi]`` becomes ``[0, (1 −
+    headroom) hi]``): the part a plan may use."""
+    a = np.clip(0.0, lo, hi)
+    keep = 1.0 - headroom
+    return a + keep * (np.asarray(lo) - a), a + keep * (np.asarray(hi) - a)
+
+
+def _relative_speed(ca: Any, Xv: Any, Sx: np.ndarray, w: World, N: int) -> Any:
+    """Mean over the nodes of ``|ṗ − ṗ_d|² / S_v²``: the velocity over ground (body
+    velocity turned by ψ) less the reference's, per its speed scale ``S_v`` (:func:`_scales`)."""
+    step = 2 * SUBSTEPS
+    vxd = np.gradient(w.x_d, w.t)[::step][: N + 1]
+    vyd = np.gradient(w.y_d, w.t)[::step][: N + 1]
+    psi, u, v = Xv[2, :] * Sx[2], Xv[3, :] * Sx[3], Xv[4, :] * Sx[4]
+    ex = u * ca.cos(psi) - v * ca.sin(psi) - vxd[None, :]
+    ey = u * ca.sin(psi) + v * ca.cos(psi) - vyd[None, :]
+    return ca.sum2(ex * ex + ey * ey) / (Sx[3] ** 2 * (N + 1))
+
+
 def solve(scenario: Any, w: World, grid: float, N: int, margin: float = MARGIN,
-          error: np.ndarray | None = None, warm: Plan | None = None) -> Plan:
+          error: np.ndarray | None = None, warm: Plan | None = None,
+          kind: PlanKind = NOMINAL) -> Plan:
     """The NLP of the module docstring over ``N`` intervals of ``grid`` from the scenario's
     initial state; ``error`` (n×3 at the world's times) a known force error added to the
-    disturbance; ``warm`` a plan to start from."""
+    disturbance; ``warm`` a plan to start from; ``kind`` how the plan is made
+    (:class:`PlanKind`: the limits it may use, the objective's speed term, the LQR's weight)."""
     from ..models.symbolic import allocation_of, casadi, vessel_function
 
     ca = casadi()
@@ -378,11 +433,13 @@ def solve(scenario: Any, w: World, grid: float, N: int, margin: float = MARGIN,
     opti.subject_to((dx * dx + dy * dy) / (b * b)[None, :] <= 1.0)
     for i, limit in enumerate(scenario.command_limits()):
         if limit is not None:
-            opti.subject_to(opti.bounded(-limit / Su[i], Uv[i, :], limit / Su[i]))
+            a, b = _kept(-limit, limit, kind.headroom)
+            opti.subject_to(opti.bounded(a / Su[i], Uv[i, :], b / Su[i]))
     if len(A):
         T = ca.mtimes(ca.DM(A * Su[None, :]), Uv)
+        lo_k, hi_k = _kept(lo, hi, kind.headroom)
         for j in range(len(A)):
-            opti.subject_to(opti.bounded(lo[j], T[j, :], hi[j]))
+            opti.subject_to(opti.bounded(lo_k[j], T[j, :], hi_k[j]))
     act = scenario.actuator
     for i, key in enumerate(("tau_u_rate", "tau_r_rate")):
         rate = getattr(act, key, math.inf)
@@ -390,6 +447,8 @@ def solve(scenario: Any, w: World, grid: float, N: int, margin: float = MARGIN,
             d = Uv[i, 1:] - Uv[i, :-1]
             opti.subject_to(opti.bounded(-rate * grid / Su[i], d, rate * grid / Su[i]))
     track = ca.sum2((dx * dx + dy * dy) / (w.b1[ends] ** 2)[None, :]) / (SUBSTEPS * N)
+    if kind.relative_speed:
+        track = track + kind.relative_speed * _relative_speed(ca, Xv, Sx, w, N)
     dU = Uv[:, 1:] - Uv[:, :-1]
     opti.minimize(track + SMOOTH * ca.sumsqr(dU) / max(N - 1, 1)
                   + EFFORT * ca.sumsqr(Uv) / N)
@@ -407,19 +466,19 @@ def solve(scenario: Any, w: World, grid: float, N: int, margin: float = MARGIN,
     Xs, Us = np.asarray(val(Xv)) * Sx[:, None], np.asarray(val(Uv)) * Su[:, None]
     Pv = np.asarray(Fm(Xs[:, :-1] / Sx[:, None], Us / Su[:, None], Wall)[1])
     pred = float(np.max(np.hypot(Pv[0] - w.x_d[ends], Pv[1] - w.y_d[ends]) / w.b1[ends]))
-    K = tvlqr(F, Xs, Us, Wall, Sx, Su, w, N)
+    K = tvlqr(F, Xs, Us, Wall, Sx, Su, w, N, kind.track_share)
     return Plan(Xs, Us, pred, str(stats.get("return_status", "")), bool(stats.get("success")),
-                int(stats.get("iter_count", -1)), time.perf_counter() - t0, K)
+                int(stats.get("iter_count", -1)), time.perf_counter() - t0, K, kind)
 
 
 def tvlqr(F: Any, X: np.ndarray, U: np.ndarray, Wall: Any, Sx: np.ndarray, Su: np.ndarray,
-          w: World, N: int) -> np.ndarray:
+          w: World, N: int, share: float = TRACK_SHARE) -> np.ndarray:
     """Gains ``K_k`` (N×2×6, physical units) of the time-varying LQR about the plan: the
     interval map linearised at each node, ``δx_{k+1} = A_k δx_k + B_k δu_k``, and the Riccati
     recursion ``K_k = (R + BᵀPB)⁻¹BᵀPA``, ``P ← Q_k + AᵀP(A − BK)`` backwards from ``P_N =
     Q_N`` (Anderson & Moore, *Optimal Control: Linear Quadratic Methods*, 1990, §2.3), with
-    ``Q_k`` of :func:`_Q`, ``R = I`` on the command in its scale. The witness is run with
-    ``c_k = U_k − K_k (x_k − X_k)``
+    ``Q_k`` of :func:`_Q` (``share`` its share), ``R = I`` on the command in its scale. The
+    witness is run with ``c_k = U_k − K_k (x_k − X_k)``
     (:func:`track`): a plan of an unstable vessel (the Munk moment of the paper's hull doubles
     a yaw error in a fraction of a second at speed) is followed where open loop it is not."""
     from ..models.symbolic import casadi
@@ -434,24 +493,24 @@ def tvlqr(F: Any, X: np.ndarray, U: np.ndarray, Wall: Any, Sx: np.ndarray, Su: n
     Dx, Dxi = np.diag(Sx), np.diag(1.0 / Sx)
     b1 = w.b1[::2 * SUBSTEPS][: N + 1]
     R = np.eye(2)
-    P = _Q(b1[N], Sx)
+    P = _Q(b1[N], Sx, share)
     K = np.zeros((N, 2, 6))
     for k in range(N - 1, -1, -1):
         A = Dx @ A_all[:, 6 * k: 6 * k + 6] @ Dxi  # the scaled map in physical units
         B = Dx @ B_all[:, 2 * k: 2 * k + 2]  # physical state per scaled command
         Kk = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)  # the scaled command's gain
-        P = _Q(b1[k], Sx) + A.T @ P @ (A - B @ Kk)
+        P = _Q(b1[k], Sx, share) + A.T @ P @ (A - B @ Kk)
         P = 0.5 * (P + P.T)
         K[k] = np.diag(Su) @ Kk
     return K
 
 
-def _Q(b1: float, Sx: np.ndarray) -> np.ndarray:
-    """The state weight of :func:`tvlqr` at a node: a position error of ``TRACK_SHARE b1``,
-    and an error of ``TRACK_SHARE`` of each other state's scale, cost as much as a command
-    error of its whole scale."""
-    q = 1.0 / (TRACK_SHARE * Sx) ** 2
-    q[:2] = 1.0 / (TRACK_SHARE * b1) ** 2
+def _Q(b1: float, Sx: np.ndarray, share: float = TRACK_SHARE) -> np.ndarray:
+    """The state weight of :func:`tvlqr` at a node: a position error of ``share b1``, and an
+    error of ``share`` of each other state's scale, cost as much as a command error of its
+    whole scale."""
+    q = 1.0 / (share * Sx) ** 2
+    q[:2] = 1.0 / (share * b1) ** 2
     return np.diag(q)
 
 
@@ -557,27 +616,41 @@ def _approximations(scenario: Any) -> list[str]:
 
 def _search(scenario: Any, w: World, grid: float, N: int, horizon: float, margin: float,
             rounds: int, log: list, say) -> tuple:
-    """Solve, follow the plan in the real loop (:func:`track`), replay the commands; feed the
-    replay's force error into the next solve (module docstring). ``(kept, witness scenario,
-    its summary, the last plan)`` of the best replay."""
+    """For each of :data:`PLAN_KINDS` until a replay keeps the bound, up to ``rounds``
+    rounds: solve, follow the plan in the real loop (:func:`track`), replay the commands, feed
+    the replay's force error into the next solve of that kind (module docstring). ``(kept,
+    witness scenario, its summary, its plan)`` of the best replay."""
+    best = None
+    for kind in PLAN_KINDS:
+        best = _rounds(scenario, w, grid, N, horizon, margin, rounds, log, say, kind, best)
+        if best[0]:
+            break
+    return best
+
+
+def _rounds(scenario: Any, w: World, grid: float, N: int, horizon: float, margin: float,
+            rounds: int, log: list, say, kind: PlanKind, best: tuple | None) -> tuple:
+    """The rounds of :func:`_search` with plans of one ``kind``; ``best`` the best so far."""
     from ..models.symbolic import allocation_of
     from ..sim.simulate import simulate
 
     G, *_ = allocation_of(scenario.component("thruster"), scenario.thruster)
-    error, plan, best = None, None, None
-    for n in range(rounds):
-        plan = solve(scenario, w, grid, N, margin, error=error, warm=plan)
+    error, plan = None, None
+    for _ in range(rounds):
+        plan = solve(scenario, w, grid, N, margin, error=error, warm=plan, kind=kind)
         commands = track(scenario, plan, grid, horizon)
         ws = replay_scenario(scenario, commands, grid, horizon)
         r = simulate(ws, log_every=1)  # every sample: the force error of the next round
         s = r.summary
         kept = r.status == "ok" and s["max_R_n"] < 1.0
         log.append({
-            "round": n + 1, "solver_status": plan.status, "solver_success": plan.success,
+            "round": len(log) + 1, "plan": kind.name, "solver_status": plan.status,
+            "solver_success": plan.success,
             "iterations": plan.iterations, "solve_wall_s": round(plan.wall_s, 3),
             "predicted_max_R_n": plan.predicted_max_R_n, "replay_status": r.status,
             "replay_max_R_n": s["max_R_n"], "replay_t_end": s["t_end"]})
-        say(f"round {n + 1}: IPOPT {plan.status}, {plan.iterations} iterations "
+        say(f"round {len(log)} ({kind.name} plan): IPOPT {plan.status}, {plan.iterations} "
+            f"iterations "
             f"({plan.wall_s:.1f} s), predicted max R_n {plan.predicted_max_R_n:.3f}; replay "
             f"{r.status}, max R_n {s['max_R_n']:.3f}")
         if best is None or (kept, -s["max_R_n"]) > (best[0], -best[2]["max_R_n"]):
@@ -612,7 +685,8 @@ def feasibility(scenario: Any, out: Path, *, horizon: float | None = None,
         best = _search(scenario, w, grid, N, horizon, margin, rounds, doc["rounds"], say)
         kept, ws, s, plan = best
         doc["solver"] = {"status": plan.status, "success": plan.success,
-                         "iterations": plan.iterations, "wall_s": round(plan.wall_s, 3)}
+                         "iterations": plan.iterations, "wall_s": round(plan.wall_s, 3),
+                         "plan": plan.kind.name}
         doc["verdict"] = "feasible" if kept else "undecided"
         doc["witness"] = {"file": "witness.toml" if kept else None, "max_R_n": s["max_R_n"],
                           "margin": 1.0 - s["max_R_n"], "status": s["status"],
