@@ -16,6 +16,7 @@ from usvtrack.studies.montecarlo import (
     FAMILIES,
     STATUSES,
     compare_table,
+    lost_verdicts,
     run_montecarlo,
     stress_text,
     study_text,
@@ -108,6 +109,18 @@ def test_the_stress_command_runs_end_to_end(tmp_path, monkeypatch, capsys):
     assert (out / "tables" / "status.tex").is_file()
     table = compare_table({"robust": out})
     assert table.count("| robust |") == len(FAMILIES)
+    # the gnss family's cases ask the noise family's feasibility question (the same case but
+    # for the sensor): where the law kept a noise case, that run witnesses the gnss twin
+    frames = {}
+    for f in ("noise", "gnss"):
+        with sweep.open_store(out / f) as store:
+            frames[f] = store.frame()
+    kept = {f: {int(k) for k, st in zip(df["idx"], df["status"], strict=True) if st == "ok"}
+            for f, df in frames.items()}
+    v = lost_verdicts({"robust": out}, ("noise", "gnss"))
+    lost_gnss = {0, 1} - kept["gnss"]
+    assert sum(v[("robust", "gnss")].values()) == len(lost_gnss)
+    assert v[("robust", "gnss")]["run"] == len(lost_gnss & kept["noise"])
     before = md
     assert cli.main(args) == 0  # resumed: every store complete, the same tables
     assert (out / "montecarlo.md").read_text() == before
@@ -153,3 +166,16 @@ def test_the_docs_table_has_every_family_and_law():
     for r in rows:
         counts = [int(x) for x in r[4:10]]
         assert counts[0] == sum(counts[1:]) == 200, r
+        # the lost cases, by what is known of their bound: as many as are not ok
+        lost, parts = r[-1].split(":")
+        assert int(lost) == 200 - counts[1] == sum(int(x) for x in parts.split("/")), r
+
+
+def test_twins_that_differ_only_in_what_the_law_sees_ask_one_feasibility_question():
+    from usvtrack.studies.feasibility import verdict_key
+
+    key = {f: verdict_key(loads_study(stress_text(f, base="robust-I")).case(3)[0])
+           for f in ("noise", "gnss", "actuator")}
+    assert key["noise"] == key["gnss"] != key["actuator"]
+    paper = verdict_key(loads_study(stress_text("actuator", base="paper-I")).case(3)[0])
+    assert paper == key["actuator"]  # the law is not part of the question

@@ -36,7 +36,8 @@ from ..outputs.tables import write_table
 from .study import Study, loads_study
 
 __all__ = ["HALVES", "FAMILIES", "SUITES", "STATUSES", "Family", "study_text", "stress_text",
-           "suite_studies", "run_montecarlo", "family_rows", "compare_table", "wilson"]
+           "suite_studies", "run_montecarlo", "family_rows", "compare_table",
+           "lost_verdicts", "VERDICTS", "wilson"]
 
 HALVES = {
     "facing": dict(distance=25.0, heading=math.pi / 3, seed_offset=0,
@@ -506,12 +507,61 @@ def _write_tables(suite: str, studies: dict[str, Study], frames: dict[str, Any],
 # ----------------------------------------------------------------------------------------------
 # both laws side by side (docs/robust.md)
 # ----------------------------------------------------------------------------------------------
+#: how :func:`lost_verdicts` decides a case a law lost, in the order of its table cell
+VERDICTS = ("run", "feasible", "infeasible", "undecided", "not decided")
+
+
+def lost_verdicts(dirs: dict[str, str | Path],
+                  families: tuple[str, ...]) -> dict[tuple[str, str], dict[str, int]]:
+    """Per ``(law, family)``, the cases the law did not keep (not ``ok`` with max R_n < 1)
+    counted by what is known of their bound (:data:`VERDICTS`):
+
+    * ``run`` — some law's run of a case with the same feasibility question (the same
+      :func:`usvtrack.studies.feasibility.verdict_key`: the scenario without its law, sensor
+      and estimator; any family, any law in ``dirs``) kept it: the commands it sent are a
+      witness (the decided scenario runs them through the same chain);
+    * ``feasible`` / ``infeasible`` / ``undecided`` — the feasibility oracle's verdict, where one
+      was computed for this code version (``benchmarks/stress_feasibility.py``; none is
+      computed here);
+    * ``not decided`` — neither."""
+    import json
+
+    from .feasibility import cache_path
+    from .sweep import open_store
+
+    witnessed: set[Path] = set()
+    lost: dict[tuple[str, str], list[Path]] = {}
+    for law, d in dirs.items():
+        for f in families:
+            with open_store(Path(d) / f) as store:
+                df, study = store.frame(), store.study
+            keys = lost.setdefault((law, f), [])
+            for k, status, rn in zip(df["idx"], df["status"], df["max_R_n"], strict=True):
+                key = cache_path(study.case(int(k))[0])  # named by the verdict's key
+                if status == "ok" and rn < 1.0:
+                    witnessed.add(key)
+                else:
+                    keys.append(key)
+    out = {}
+    for cell, keys in lost.items():
+        counts = dict.fromkeys(VERDICTS, 0)
+        for key in keys:
+            if key in witnessed:
+                counts["run"] += 1
+            elif key.is_file():
+                counts[json.loads(key.read_text(encoding="utf-8"))["verdict"]] += 1
+            else:
+                counts["not decided"] += 1
+        out[cell] = counts
+    return out
+
+
 def compare_table(dirs: dict[str, str | Path], families: tuple[str, ...] | None = None) -> str:
     """The stress table of ``docs/robust.md``: per family (``families``, default all), one row
     per law (``dirs`` maps a law to the ``--out`` of its ``usvtrack montecarlo --suite stress``
     run) with the cases by status, the Wilson 95 % interval of the share not ``ok``, the cases
-    with a ``chattering`` warning, the median transmissions per second and the largest R_n of
-    any case."""
+    with a ``chattering`` warning, the median transmissions per second, the largest R_n of
+    any case and what is known of the bounds it lost (:func:`lost_verdicts`)."""
     from .sweep import open_store
 
     families = tuple(FAMILIES) if families is None else families
@@ -522,16 +572,20 @@ def compare_table(dirs: dict[str, str | Path], families: tuple[str, ...] | None 
             with open_store(Path(d) / f) as store:
                 frames[f], studies[f] = store.frame(), store.study
         per_law[law] = {r["family"]: r for r in family_rows(frames, studies)}
+    verdicts = lost_verdicts(dirs, families)
     L = ["| family | T [s] | Ts [s] | law | cases | ok | pp_violated | saturated | diverged "
-         "| singular | not ok, 95 % CI | chattering | median tx/s τ_u / τ_r | max R_n |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "| singular | not ok, 95 % CI | chattering | median tx/s τ_u / τ_r | max R_n "
+         "| lost, feasible by a run / by the oracle / infeasible / undecided / not decided |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for f in families:
         for law, rows in per_law.items():
             r = rows[f]
             extra = f" (+{r['error']} error)" if r["error"] else ""
+            v = verdicts[(law, f)]
             L.append(f"| {f} | {r['T']:g} | {r['Ts']:g} | {law} | {r['cases']} | {r['ok']} | "
                      f"{r['pp_violated']} | {r['saturated']} | {r['diverged']} | "
                      f"{r['singular']}{extra} | {_pct(r['not_ok_lo'], r['not_ok_hi'])} | "
                      f"{r['chattering']} | {r['median_tx_u']:.3g} / {r['median_tx_r']:.3g} | "
-                     f"{r['max_R_n']:.3g} |")
+                     f"{r['max_R_n']:.3g} | {sum(v.values())}: "
+                     + " / ".join(str(v[x]) for x in VERDICTS) + " |")
     return "\n".join(L) + "\n"
