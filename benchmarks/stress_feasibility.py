@@ -33,7 +33,7 @@ def _cases(family: str, base: str) -> list:
 def _decide(job: tuple[str, str, int]) -> tuple[int, dict, float]:
     family, base, k = job
     t0 = time.perf_counter()
-    v = cached_verdict(_cases(family, base)[k])
+    v = cached_verdict(loads_study(stress_text(family, base=base)).case(k)[0])
     return k, v, time.perf_counter() - t0
 
 

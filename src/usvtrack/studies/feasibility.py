@@ -46,7 +46,8 @@ import numpy as np
 from ..core.params import ConfigError
 
 __all__ = ["World", "world", "speed_envelope", "reach", "certificate", "solve", "replay_scenario",
-           "feasibility", "check_options", "verdict_key", "cached_verdict", "MARGIN",
+           "feasibility", "check_options", "verdict_key", "cached_verdict", "verdict_at",
+           "MARGIN",
            "INTERVALS", "SUBSTEPS", "ROUNDS", "PlanKind", "PLAN_KINDS"]
 
 #: default relative margin of the path constraint: R_e ≤ (1 − MARGIN) b1 in the NLP
@@ -363,10 +364,10 @@ def _scales(scenario: Any, w: World, U: np.ndarray) -> tuple[np.ndarray, np.ndar
 def _kept(lo: Any, hi: Any, headroom: float) -> tuple[Any, Any]:
     """The range ``[lo, hi]`` less ``headroom`` of its extent on each side of its point
     nearest zero (``±L`` becomes ``±(1 − headroom) L``; ``[0, hi]`` becomes ``[0, (1 −
-    headroom) hi]``): the part a plan may use."""
+    headroom) hi]``): the part a plan may use. No headroom: the range itself, to the bit."""
     a = np.clip(0.0, lo, hi)
     keep = 1.0 - headroom
-    return a + keep * (np.asarray(lo) - a), a + keep * (np.asarray(hi) - a)
+    return headroom * a + keep * np.asarray(lo), headroom * a + keep * np.asarray(hi)
 
 
 def _relative_speed(ca: Any, Xv: Any, Sx: np.ndarray, w: World, N: int) -> Any:
@@ -650,9 +651,8 @@ def _rounds(scenario: Any, w: World, grid: float, N: int, horizon: float, margin
             "predicted_max_R_n": plan.predicted_max_R_n, "replay_status": r.status,
             "replay_max_R_n": s["max_R_n"], "replay_t_end": s["t_end"]})
         say(f"round {len(log)} ({kind.name} plan): IPOPT {plan.status}, {plan.iterations} "
-            f"iterations "
-            f"({plan.wall_s:.1f} s), predicted max R_n {plan.predicted_max_R_n:.3f}; replay "
-            f"{r.status}, max R_n {s['max_R_n']:.3f}")
+            f"iterations ({plan.wall_s:.1f} s), predicted max R_n "
+            f"{plan.predicted_max_R_n:.3f}; replay {r.status}, max R_n {s['max_R_n']:.3f}")
         if best is None or (kept, -s["max_R_n"]) > (best[0], -best[2]["max_R_n"]):
             best = (kept, ws, s, plan)
         if kept:
@@ -745,6 +745,16 @@ def cache_path(scenario: Any, horizon: float | None = None) -> Path:
     return COMBINATIONS_DIR.parent / "feasibility" / f"{verdict_key(scenario, horizon)}.json"
 
 
+def verdict_at(path: Path) -> dict[str, Any] | None:
+    """The verdict kept at ``path`` (a :func:`cache_path`), or None if none was computed for
+    this code version (a damaged entry counts as none: :func:`cached_verdict` computes it
+    again)."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
+    except (OSError, ValueError):
+        return None
+
+
 def cached_verdict(scenario: Any, horizon: float | None = None, echo=None) -> dict[str, Any]:
     """The content of ``feasibility.json`` for ``scenario`` (default options), computed once
     per scenario and code version and kept in the cache directory (beside the compiled
@@ -753,11 +763,9 @@ def cached_verdict(scenario: Any, horizon: float | None = None, echo=None) -> di
     import tempfile
 
     path = cache_path(scenario, horizon)
-    if path.is_file():
-        try:
-            return json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):  # a damaged entry is computed again
-            pass
+    doc = verdict_at(path)
+    if doc is not None:
+        return doc
     with tempfile.TemporaryDirectory() as tmp:
         doc = feasibility(scenario, Path(tmp), horizon=horizon, echo=echo)
     try:

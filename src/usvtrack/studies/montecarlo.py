@@ -511,8 +511,21 @@ def _write_tables(suite: str, studies: dict[str, Study], frames: dict[str, Any],
 VERDICTS = ("run", "feasible", "infeasible", "undecided", "not decided")
 
 
-def lost_verdicts(dirs: dict[str, str | Path],
-                  families: tuple[str, ...]) -> dict[tuple[str, str], dict[str, int]]:
+def _opened(dirs: dict[str, str | Path], families: tuple[str, ...]) -> dict[str, dict]:
+    """Per law of ``dirs`` and family, the store's ``(frame, study)``."""
+    from .sweep import open_store
+
+    out: dict[str, dict] = {}
+    for law, d in dirs.items():
+        out[law] = {}
+        for f in families:
+            with open_store(Path(d) / f) as store:
+                out[law][f] = store.frame(), store.study
+    return out
+
+
+def lost_verdicts(dirs: dict[str, str | Path], families: tuple[str, ...],
+                  opened: dict[str, dict] | None = None) -> dict[tuple[str, str], dict[str, int]]:
     """Per ``(law, family)``, the cases the law did not keep (not ``ok`` with max R_n < 1)
     counted by what is known of their bound (:data:`VERDICTS`):
 
@@ -523,18 +536,15 @@ def lost_verdicts(dirs: dict[str, str | Path],
     * ``feasible`` / ``infeasible`` / ``undecided`` — the feasibility oracle's verdict, where one
       was computed for this code version (``benchmarks/stress_feasibility.py``; none is
       computed here);
-    * ``not decided`` — neither."""
-    import json
+    * ``not decided`` — neither.
 
-    from .feasibility import cache_path
-    from .sweep import open_store
+    ``opened``: the stores as :func:`_opened` reads them, if the caller has them."""
+    from .feasibility import cache_path, verdict_at
 
     witnessed: set[Path] = set()
     lost: dict[tuple[str, str], list[Path]] = {}
-    for law, d in dirs.items():
-        for f in families:
-            with open_store(Path(d) / f) as store:
-                df, study = store.frame(), store.study
+    for law, per_family in (opened or _opened(dirs, families)).items():
+        for f, (df, study) in per_family.items():
             keys = lost.setdefault((law, f), [])
             for k, status, rn in zip(df["idx"], df["status"], df["max_R_n"], strict=True):
                 key = cache_path(study.case(int(k))[0])  # named by the verdict's key
@@ -548,10 +558,9 @@ def lost_verdicts(dirs: dict[str, str | Path],
         for key in keys:
             if key in witnessed:
                 counts["run"] += 1
-            elif key.is_file():
-                counts[json.loads(key.read_text(encoding="utf-8"))["verdict"]] += 1
-            else:
-                counts["not decided"] += 1
+                continue
+            doc = verdict_at(key)
+            counts["not decided" if doc is None else doc["verdict"]] += 1
         out[cell] = counts
     return out
 
@@ -562,17 +571,14 @@ def compare_table(dirs: dict[str, str | Path], families: tuple[str, ...] | None 
     run) with the cases by status, the Wilson 95 % interval of the share not ``ok``, the cases
     with a ``chattering`` warning, the median transmissions per second, the largest R_n of
     any case and what is known of the bounds it lost (:func:`lost_verdicts`)."""
-    from .sweep import open_store
-
     families = tuple(FAMILIES) if families is None else families
+    opened = _opened(dirs, families)
     per_law = {}
-    for law, d in dirs.items():
-        frames, studies = {}, {}
-        for f in families:
-            with open_store(Path(d) / f) as store:
-                frames[f], studies[f] = store.frame(), store.study
+    for law, per_family in opened.items():
+        frames = {f: df for f, (df, _) in per_family.items()}
+        studies = {f: st for f, (_, st) in per_family.items()}
         per_law[law] = {r["family"]: r for r in family_rows(frames, studies)}
-    verdicts = lost_verdicts(dirs, families)
+    verdicts = lost_verdicts(dirs, families, opened)
     L = ["| family | T [s] | Ts [s] | law | cases | ok | pp_violated | saturated | diverged "
          "| singular | not ok, 95 % CI | chattering | median tx/s τ_u / τ_r | max R_n "
          "| lost, feasible by a run / by the oracle / infeasible / undecided / not decided |",
