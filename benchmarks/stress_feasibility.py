@@ -2,13 +2,21 @@
 that an admissible input could have kept?
 
     .venv/bin/python benchmarks/stress_feasibility.py [FAMILY] [SAMPLE] [BASE] [WORKERS]
+    .venv/bin/python benchmarks/stress_feasibility.py actuator certify robust-I 2
 
 Default: family ``actuator``, 6 cases, base ``robust-I`` (the stress suite's law), 1 worker.
 Runs the family's 200 cases (the study of ``usvtrack montecarlo --suite stress``), draws
-``SAMPLE`` of those that did not end ``ok`` (seed 0; ``all``: every one of them) and decides
-each (``usvtrack feasibility``'s defaults, cached per scenario), ``WORKERS`` at a time;
-prints a row per decided case and the count of each verdict. A case the law kept needs no
-oracle: its run is a witness.
+``SAMPLE`` of those that did not end ``ok`` (seed 0; ``all``: every one of them; ``both``:
+those that the paper's law, base ``paper-I``, loses too — the cases the stress table's last
+column needs the oracle for, since a case either law keeps is witnessed by its run) and
+decides each (``usvtrack feasibility``'s defaults, cached per scenario), ``WORKERS`` at a
+time; prints a row per decided case and the count of each verdict. A case the law kept needs
+no oracle: its run is a witness.
+
+``SAMPLE = certify``: the cases of ``both``, the certificates only (no optimiser, a few
+seconds each): per case, whether the speed envelope proves it with the energy bound alone and
+with the impulse bound (docs/feasibility.md), and the largest gap ``|p_d(t) − p(0)| −
+reach(t) − b1(t)`` over the horizon (> 0: proven).
 """
 
 from __future__ import annotations
@@ -37,15 +45,53 @@ def _decide(job: tuple[str, str, int]) -> tuple[int, dict, float]:
     return k, v, time.perf_counter() - t0
 
 
+def _certify(job: tuple[str, str, int]) -> tuple[int, bool, bool, float, float]:
+    from usvtrack.studies import feasibility as fz
+
+    family, base, k = job
+    s = loads_study(stress_text(family, base=base)).case(k)[0]
+    _, grid, N = fz.check_options(s, None, None)
+    w = fz.world(s, grid, N)
+    tau_w_max = np.max(np.abs(w.tau_w), axis=0)
+    env = fz.speed_envelope(s, tau_w_max, w.current)
+    imp = fz.impulse_envelope(s, tau_w_max, w.current)
+    x0 = s.initial
+    gap = np.hypot(w.x_d - x0.x, w.y_d - x0.y) - fz.reach(env, w.t, imp) - w.b1
+    both = fz.certificate(s, w, env, imp)
+    return (k, fz.certificate(s, w, env) is not None, both is not None,
+            float(gap.max()), float("nan") if both is None else both["t"])
+
+
+def certify(family: str, base: str, pick: list[int], workers: int) -> None:
+    print("case   energy  +impulse  max gap  proven at")
+    gaps, proven = [], 0
+    with ProcessPoolExecutor(workers) as pool:
+        for k, e, b, gap, t in pool.map(_certify, [(family, base, int(k)) for k in pick]):
+            gaps.append(gap)
+            proven += b
+            print(f"{k:4d}  {'yes' if e else 'no':>7s}  {'yes' if b else 'no':>8s}  {gap:7.2f}  "
+                  f"{t:7.2f} s", flush=True)
+    print(f"proven {proven} of {len(pick)}; largest gap: median {np.median(gaps):.2f}, "
+          f"min {np.min(gaps):.2f}, max {np.max(gaps):.2f}")
+
+
 def main(family: str = "actuator", sample: str = "6", base: str = "robust-I",
          workers: int = 1) -> None:
     cases = _cases(family, base)
     runs = usvtrack.simulate_batch(cases, workers=1)
     failed = [k for k, r in enumerate(runs) if r["status"] != "ok"]
-    n = len(failed) if sample == "all" else min(int(sample), len(failed))
-    print(f"family {family}, base {base}: {len(cases) - len(failed)}/{len(cases)} ok; "
-          f"deciding {n} of the {len(failed)} others" + ("" if sample == "all" else " (seed 0)"))
-    pick = (failed if sample == "all" else
+    n_ok = len(cases) - len(failed)
+    if sample in ("both", "certify"):
+        other = usvtrack.simulate_batch(_cases(family, "paper-I"), workers=1)
+        failed = [k for k in failed if other[k]["status"] != "ok"]
+        print(f"family {family}: {len(failed)} cases lost by both base {base} and paper-I")
+        if sample == "certify":
+            return certify(family, base, failed, workers)
+    n = len(failed) if sample in ("all", "both") else min(int(sample), len(failed))
+    print(f"family {family}, base {base}: {n_ok}/{len(cases)} ok; "
+          f"deciding {n} of the {len(failed)} others"
+          + ("" if sample in ("all", "both") else " (seed 0)"))
+    pick = (failed if sample in ("all", "both") else
             sorted(np.random.default_rng(0).choice(failed, n, replace=False)))
     counts: dict[str, int] = {}
     with ProcessPoolExecutor(workers) as pool:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +20,11 @@ from usvtrack.core.params import ConfigError  # noqa: E402
 from usvtrack.studies.feasibility import (  # noqa: E402
     check_options,
     feasibility,
+    impulse_envelope,
+    reach,
+    replay_scenario,
     speed_envelope,
+    verdict_key,
 )
 
 
@@ -70,6 +75,99 @@ def test_the_speed_envelope_bounds_the_top_speed_and_every_run():
         assert speed.max() < env["V_max"]
         if tau_r == 0.0:  # straight ahead, it settles at the closed-form top speed
             assert speed[-1] == pytest.approx(top, rel=1e-3)
+
+
+def _limited(tau_u_max, tau_r_max, T):
+    """paper-I with force limits and without the disturbance (its vessel has Kirchhoff's
+    form: the impulse envelope applies)."""
+    return _short(preset("paper-I").set_all([
+        ("actuator.kind", "saturation"), ("actuator.tau_u_max", tau_u_max),
+        ("actuator.tau_r_max", tau_r_max), ("disturbance.kind", "none"),
+        ("quantizer.u.kind", "none"), ("quantizer.r.kind", "none")]), T)
+
+
+def test_the_impulse_envelope_holds_on_random_admissible_runs_and_ignores_the_yaw_moment():
+    s = _limited(0.3, 0.5, 60.0)
+    v = s.vessel
+    imp = impulse_envelope(s, np.zeros(3), np.zeros((1, 2)))
+    assert imp["applies"] and imp["F_t"] == pytest.approx(0.3)
+    # straight ahead at full force the hull settles where d_u u + d_u2 u^2 + d_u3 u^3 = 0.3
+    top = max(r.real for r in np.roots([v.d_u3, v.d_u2, v.d_u, -0.3]) if abs(r.imag) < 1e-12)
+    assert top <= imp["V_max"] <= 1.05 * top  # no sway force: the bound is the surge's own
+    env = speed_envelope(s, np.zeros(3), np.zeros((1, 2)))
+    assert imp["V_max"] < env["V_max"]  # the energy bound lets yaw power in
+    # the same impulse bound whatever the yaw moment may be
+    assert impulse_envelope(_limited(0.3, 50.0, 60.0), np.zeros(3), np.zeros((1, 2)))[
+        "V_max"] == pytest.approx(imp["V_max"], rel=1e-12)
+    rng = np.random.default_rng(7)
+    m11, m22 = v.m11, v.m22
+    for _ in range(4):  # random commands inside the limits, held 1 s each
+        U = rng.uniform(-1.0, 1.0, (2, 60)) * np.array([[0.3], [0.5]])
+        r = usvtrack.simulate(replay_scenario(s, U, 1.0, 60.0), log_every=10)
+        p = np.hypot(m11 * r["u"], m22 * r["v"])  # |p|, p = (m11 u, m22 v)
+        assert np.all(p <= imp["p0"] + imp["F_t"] * r.t + 1e-12)
+        assert np.all(0.5 * p * p <= imp["W0"] + imp["Q_max"] * r.t + 1e-12)
+        assert np.all(0.5 * p * p <= imp["W_max"])
+        # and the distance covered never exceeds the reach of both bounds
+        d = np.hypot(r["x"] - r["x"][0], r["y"] - r["y"][0])
+        assert np.all(d <= reach(env, r.t, imp) + 1e-12)
+
+
+def test_the_impulse_bound_proves_what_the_energy_bound_cannot():
+    # the paper's vessel at 0.3 of surge force (straight-line top speed 2.45) with a large yaw
+    # moment; a line at 2.6: the energy bound lets the yaw power in and proves nothing, the
+    # impulse bound does
+    s = _limited(0.3, 2.0, 60.0).set_all([
+        ("reference.kind", "line"), ("reference.U", 2.6), ("reference.x0", 1.0),
+        ("initial.x", 0.0), ("initial.y", 0.0), ("initial.psi", 0.0), ("initial.u", 0.0),
+        ("initial.v", 0.0), ("initial.r", 0.0), ("performance.b0", 5.0),
+        ("performance.b_inf", 0.5)])
+    env = speed_envelope(s, np.zeros(3), np.zeros((1, 2)))
+    imp = impulse_envelope(s, np.zeros(3), np.zeros((1, 2)))
+    assert imp["V_max"] < 2.6 < env["V_max"]
+    from usvtrack.studies.feasibility import certificate, check_options, world
+
+    _, grid, N = check_options(s, None, None)
+    w = world(s, grid, N)
+    assert certificate(s, w, env) is None
+    cert = certificate(s, w, env, imp)
+    assert cert is not None and cert["bounds"] == ["energy", "impulse"]
+    assert cert["distance"] - cert["reach"] > cert["b1"]
+
+
+def test_the_impulse_envelope_says_where_it_does_not_apply():
+    imp = impulse_envelope(preset("cs2-circle"), np.zeros(3), np.zeros((1, 2)))
+    assert not imp["applies"] and "m23" in imp["why"]
+
+
+def test_a_verdict_is_keyed_by_its_question_and_the_loops_it_runs_not_by_the_law(monkeypatch):
+    s = preset("paper-I")
+    key = verdict_key(s)
+    assert verdict_key(s.set("controller.name", "robust")) == key
+    assert verdict_key(s.set("controller.name", "open-loop")) == key
+    # a law loaded from a path: its source is in neither loop the oracle runs
+    monkeypatch.syspath_prepend(str(Path(__file__).parent.parent / "examples" / "plugins"))
+    assert verdict_key(s.set("controller.name", "pd_heading:PDHeading")) == key
+    assert verdict_key(s.set("disturbance.k_d", 0.02)) != key
+    assert verdict_key(s, horizon=20.0) != key
+    import usvtrack.sim.compose as compose
+
+    real = compose.loop_module
+
+    class Renamed:
+        __name__ = "another_loop"
+
+    monkeypatch.setattr(compose, "loop_module", lambda sc: Renamed)
+    assert verdict_key(s) != key  # a loop with other sources: another key
+    monkeypatch.setattr(compose, "loop_module", real)
+
+
+def test_an_open_loop_scenario_replays_and_is_decided(tmp_path):
+    s = _short(preset("paper-I").set_all([("controller.name", "open-loop"),
+                                          ("controller.tau_u", 0.2)]), 2.0)
+    w = replay_scenario(s, np.full((2, 4), 0.1), 0.5, 2.0)
+    assert w.controller_name == "replay" and w.controller.tau_u == (0.1,) * 4
+    assert feasibility(s, tmp_path, rounds=1)["verdict"] == "feasible"
 
 
 def _line(speed):

@@ -466,9 +466,22 @@ def _switched(old: Params, new: type[Component], slot: Slot) -> Params:
     kept (not for vessels and references); a combination's parts keep their own."""
     if is_combination(new) or isinstance(old, CombinedParams):
         return switch(old, new)
+    cls = new.params_class
     keep = {k: v for k, v in old.to_dict().items()
-            if k in new.params_class.field_names() and slot.keep_shared}
-    return new.params_class.from_dict(keep, slot.table)
+            if k in cls.field_names() and slot.keep_shared}
+    try:
+        return cls.from_dict(keep, slot.table)
+    except ConfigError:  # a shared name of another kind (open-loop's scalar tau_u, replay's list)
+        return cls.from_dict({k: v for k, v in keep.items() if _valid(cls, k, v)}, slot.table)
+
+
+def _valid(cls: type[Params], key: str, value: Any) -> bool:
+    """Whether ``cls`` takes ``value`` for its field ``key`` (the other fields at defaults)."""
+    try:
+        cls.from_dict({key: value})
+    except ConfigError:
+        return False
+    return True
 
 
 def _table(data: dict[str, Any], key: str, path: str | None = None) -> dict[str, Any]:

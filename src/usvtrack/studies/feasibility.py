@@ -9,10 +9,11 @@ verdicts, each with its evidence:
   ``replay`` controller. Only the replay decides: the verdict is ``feasible`` if the replay
   ends ``ok`` with ``max R_n < 1``. ``DIR/witness.toml`` is that scenario, runnable alone.
 * ``infeasible`` — a **proof** that no admissible input keeps the bound: the speed-envelope
-  certificate (:func:`speed_envelope`, :func:`reach`, :func:`certificate`): the vessel cannot
-  be faster over ground than ``V_max`` nor gather speed faster than its net power allows, and
-  the reference gets away from the start by more than that plus the bound,
-  ``|p_d(t) − p(0)| − reach(t) > b1(t)`` at some ``t``.
+  certificate (:func:`speed_envelope`, :func:`impulse_envelope`, :func:`reach`,
+  :func:`certificate`): the vessel cannot be faster over ground than its energy (and, for a
+  hull of Kirchhoff's form, its translational impulse) allows, nor gather speed faster than
+  its net power (impulse rate) allows, and the reference gets away from the start by more
+  than that plus the bound, ``|p_d(t) − p(0)| − reach(t) > b1(t)`` at some ``t``.
 * ``undecided`` — neither: the optimiser found no input whose replay keeps the bound, and no
   certificate applies.
 
@@ -34,6 +35,7 @@ left to the feedback, no faster over ground than the reference needs, followed m
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import time
@@ -45,7 +47,8 @@ import numpy as np
 
 from ..core.params import ConfigError
 
-__all__ = ["World", "world", "speed_envelope", "reach", "certificate", "solve", "replay_scenario",
+__all__ = ["World", "world", "speed_envelope", "impulse_envelope", "reach", "certificate", "solve",
+           "replay_scenario",
            "feasibility", "check_options", "verdict_key", "cached_verdict", "verdict_at",
            "MARGIN",
            "INTERVALS", "SUBSTEPS", "ROUNDS", "PlanKind", "PLAN_KINDS"]
@@ -99,6 +102,8 @@ IPOPT = {"max_iter": 500, "print_level": 0, "sb": "yes", "tol": 1e-6, "acceptabl
          "mu_strategy": "adaptive"}
 #: directions of the speed-envelope search (a Fibonacci sphere)
 DIRECTIONS = 4000
+#: directions of the impulse envelope's search (a circle in the (u, v) plane)
+IMPULSE_DIRECTIONS = 3600
 #: the envelope's largest energy and net power are raised by this factor: the search samples
 #: directions (:func:`speed_envelope`)
 ENVELOPE_SAFETY = 1.05
@@ -235,26 +240,8 @@ def speed_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray) ->
 
     dirs = _fibonacci(DIRECTIONS) * np.array([1.0, 1.0, 1.0 / L])
     dirs /= np.linalg.norm(dirs * np.array([1.0, 1.0, L]), axis=1)[:, None]
-    s = np.geomspace(1e-4, 1e4, 161)
-    n, k = len(dirs), len(s)
-    g = net((dirs[:, :, None] * s[None, None, :]).transpose(1, 0, 2).reshape(3, -1))
-    g = g.reshape(n, k)
-    # the largest net power along each ray, refined between the best point's neighbours
-    j = np.argmax(g, axis=1)
-    fine = np.linspace(s[np.maximum(j - 1, 0)], s[np.minimum(j + 1, k - 1)], 65, axis=1)
-    P_max = float(np.max(net((dirs[:, :, None] * fine[:, None, :]).transpose(1, 0, 2)
-                             .reshape(3, -1))))
-    # the last crossing of P_d = P_in along each ray that has one, bisected 40 times
-    has = (g >= 0.0).any(axis=1)
-    last = k - 1 - np.argmax((g >= 0.0)[:, ::-1], axis=1)
-    a, b = s[last], s[np.minimum(last + 1, k - 1)]
-    for _ in range(40):
-        m = 0.5 * (a + b)
-        up = net((dirs * m[:, None]).T) >= 0.0
-        a, b = np.where(up, m, a), np.where(up, b, m)
-    nu_b = dirs * b[:, None]
-    E = 0.5 * np.einsum("ni,ij,nj->n", nu_b, M, nu_b)
-    E_star = float(np.max(E[has])) if has.any() else 0.0
+    # the largest net power, and the largest E where P_d = P_in, along each ray
+    P_max, E_star, _ = _rays(net, dirs, lambda nb: 0.5 * np.einsum("ni,ij,nj->n", nb, M, nb))
     x0 = scenario.initial
     c, sn = math.cos(x0.psi), math.sin(x0.psi)
     uc, vc = c * current[0, 0] + sn * current[0, 1], c * current[0, 1] - sn * current[0, 0]
@@ -269,30 +256,137 @@ def speed_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray) ->
             "current": Vc, "directions": DIRECTIONS, "safety": ENVELOPE_SAFETY}
 
 
-def reach(env: dict[str, Any], t: np.ndarray) -> np.ndarray:
+def _rays(net, dirs: np.ndarray, weight) -> tuple[float, float, bool]:
+    """Along each ray ``s d`` of ``dirs`` (n×k): the largest of ``net`` (a function of the
+    columns of a k×m array), refined between the best point's neighbours, and the largest
+    ``weight`` at the last crossing of ``net = 0`` (bisected 40 times) among the rays that have
+    one (:func:`speed_envelope`, :func:`impulse_envelope`)."""
+    s = np.geomspace(1e-4, 1e4, 161)
+    n, k = len(dirs), len(s)
+    g = net((dirs[:, :, None] * s[None, None, :]).transpose(1, 0, 2).reshape(dirs.shape[1], -1))
+    g = g.reshape(n, k)
+    j = np.argmax(g, axis=1)
+    fine = np.linspace(s[np.maximum(j - 1, 0)], s[np.minimum(j + 1, k - 1)], 65, axis=1)
+    top = float(np.max(net((dirs[:, :, None] * fine[:, None, :]).transpose(1, 0, 2)
+                           .reshape(dirs.shape[1], -1))))
+    has = (g >= 0.0).any(axis=1)
+    last = k - 1 - np.argmax((g >= 0.0)[:, ::-1], axis=1)
+    a, b = s[last], s[np.minimum(last + 1, k - 1)]
+    for _ in range(40):
+        m = 0.5 * (a + b)
+        up = net((dirs * m[:, None]).T) >= 0.0
+        a, b = np.where(up, m, a), np.where(up, b, m)
+    w = weight(dirs * b[:, None])
+    return top, float(np.max(w[has])) if has.any() else 0.0, bool(has.any())
+
+
+def impulse_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray,
+                     ) -> dict[str, Any]:
+    """A second speed bound, from the hull's translational impulse ``p = M_t ν_t`` (``M_t``
+    the (u, v) block of M; ν relative to the current), for models whose (u, v) rows have
+    Kirchhoff's form: ``ṗ + r × p = τ_t − d_t(u, v)``, the Coriolis terms only turning ``p``
+    and the damping ``d_t`` free of r (checked numerically on the model itself; the paper's
+    vessel has it, ``m11 u̇ − m22 v r = X − d_u(u) u``). In the earth frame ``P = R(ψ) p``
+    then obeys ``Ṗ = R(ψ)(τ_t − d_t)``: the yaw moment and the yaw rate do not enter, so,
+    unlike the energy of :func:`speed_envelope`, no yaw power feeds the bound. With ``W =
+    ½|p|²``, ``Ẇ = pᵀτ_t − pᵀd_t ≤ Q(ν_t) = |p_1| F_1 + |p_2| F_2 − pᵀd_t``:
+
+    * W never exceeds ``W_max = max(W(0), W*)``, ``W*`` the largest W on ``{Q ≥ 0}``, and
+      ``W(t) ≤ W(0) + Q_max t``;
+    * where the damping dissipates (``pᵀd_t ≥ 0``, checked), ``|p|`` grows at most at
+      ``F_t = |(F_1, F_2)|``: ``|p(t)| ≤ |p(0)| + F_t t``.
+
+    The speed over ground is at most ``|p|/σ + |V_c|``, σ the least singular value of
+    ``M_t``. ``applies`` False, with ``why``, where the model lacks the form."""
+    from ..models.symbolic import allocation_of, vessel_function
+
+    V = scenario.component("vessel")
+    M = np.asarray(V.mass_matrix(scenario.vessel), dtype=float)
+    lim = scenario.command_limits()
+    if any(v is None for v in lim) or np.ptp(current, axis=0).max() > 1e-12:
+        return {"applies": False, "why": "a command has no limit or the current varies"}
+    if np.abs(M[:2, 2]).max() > 1e-12 * np.abs(M).max():
+        return {"applies": False, "why": "the impulse has a yaw term (M's m13, m23)"}
+    G, *_ = allocation_of(scenario.component("thruster"), scenario.thruster)
+    F = np.abs(G) @ np.array(lim, dtype=float) + np.asarray(tau_w_max, dtype=float)
+    f = vessel_function(V, scenario.vessel)
+    Mt = M[:2, :2]
+
+    def minus_d(nu: np.ndarray) -> np.ndarray:  # −d_t = (M ν̇)_t + r × p at τ = 0, (3, k) -> (2, k)
+        k = nu.shape[1]
+        nudot = np.asarray(f(np.vstack([np.zeros((3, k)), nu]), np.zeros((3, k)),
+                             np.zeros((2, k))))[3:]
+        p = Mt @ nu[:2]
+        return (M @ nudot)[:2] + np.vstack([-nu[2] * p[1], nu[2] * p[0]])
+
+    L = float(getattr(V, "length", 1.0) or 1.0)
+    nu = np.random.default_rng(0).normal(size=(3, 400)) * np.array([[2.0], [2.0], [2.0 / L]])
+    free = nu * np.array([[1.0], [1.0], [0.0]])
+    d_r, d_0 = minus_d(nu), minus_d(free)
+    if np.abs(d_r - d_0).max() > 1e-9 * (1.0 + np.abs(d_0).max()):
+        return {"applies": False, "why": "the (u, v) damping depends on r"}
+
+    def plane(nut: np.ndarray) -> np.ndarray:
+        return minus_d(np.vstack([nut, np.zeros((1, nut.shape[1]))]))
+
+    def Q(nut: np.ndarray) -> np.ndarray:
+        p = Mt @ nut
+        return np.abs(p).T @ F[:2] + np.einsum("ik,ik->k", p, plane(nut))
+
+    th = (np.arange(IMPULSE_DIRECTIONS) + 0.5) * 2.0 * np.pi / IMPULSE_DIRECTIONS
+    dirs = np.stack([np.cos(th), np.sin(th)], axis=1)
+    Q_max, W_star, _ = _rays(Q, dirs, lambda nb: 0.5 * np.sum((nb @ Mt.T) ** 2, axis=1))
+    grid = (dirs[:, :, None] * np.geomspace(1e-4, 1e4, 161)).transpose(1, 0, 2).reshape(2, -1)
+    dissipates = float(np.max(np.einsum("ik,ik->k", Mt @ grid, plane(grid)))) <= 0.0
+    x0 = scenario.initial
+    c, sn = math.cos(x0.psi), math.sin(x0.psi)
+    uc, vc = c * current[0, 0] + sn * current[0, 1], c * current[0, 1] - sn * current[0, 0]
+    p0 = float(np.hypot(*(Mt @ np.array([x0.u - uc, x0.v - vc]))))
+    sigma = float(np.linalg.svd(Mt, compute_uv=False)[-1])
+    W_max = ENVELOPE_SAFETY * max(0.5 * p0 * p0, W_star)
+    Vc = float(np.hypot(*current[0]))
+    return {"applies": True, "V_max": math.sqrt(2.0 * W_max) / sigma + Vc, "W_max": W_max,
+            "W0": 0.5 * p0 * p0, "Q_max": ENVELOPE_SAFETY * Q_max, "p0": p0,
+            "F_t": float(np.hypot(F[0], F[1])) if dissipates else None, "sigma": sigma,
+            "current": Vc, "directions": IMPULSE_DIRECTIONS, "safety": ENVELOPE_SAFETY}
+
+
+def reach(env: dict[str, Any], t: np.ndarray, impulse: dict[str, Any] | None = None,
+          ) -> np.ndarray:
     """The largest distance over ground the vessel can have covered by each time of ``t`` (from
     0, increasing): the right Riemann sum of the speed bound ``√(2 min(E_max, E0 + P_max t)/λ)
-    + |V_c|`` (:func:`speed_envelope`), which never decreases, so the sum bounds its integral
-    from above."""
+    + |V_c|`` (:func:`speed_envelope`) — or, where the ``impulse`` envelope applies
+    (:func:`impulse_envelope`), of the least of that and its bounds ``√(2 min(W_max, W0 +
+    Q_max t))/σ + |V_c|`` and ``(|p0| + F_t t)/σ + |V_c|``; each never decreases, so the sum
+    bounds its integral from above."""
     E = np.minimum(env["E_max"], env["E0"] + env["P_max"] * t)
     speed = np.sqrt(2.0 * E / env["lambda_uv"]) + env["current"]
+    if impulse is not None and impulse.get("applies"):
+        p = np.sqrt(2.0 * np.minimum(impulse["W_max"], impulse["W0"] + impulse["Q_max"] * t))
+        if impulse["F_t"] is not None:
+            p = np.minimum(p, impulse["p0"] + impulse["F_t"] * t)
+        speed = np.minimum(speed, p / impulse["sigma"] + impulse["current"])
     return np.concatenate([[0.0], np.cumsum(speed[1:] * np.diff(t))])
 
 
-def certificate(scenario: Any, w: World, env: dict[str, Any]) -> dict[str, Any] | None:
+def certificate(scenario: Any, w: World, env: dict[str, Any],
+                impulse: dict[str, Any] | None = None) -> dict[str, Any] | None:
     """The speed-envelope certificate: the first sampled ``t`` with ``|p_d(t) − p(0)| −
-    reach(t) > b1(t)`` (then no admissible input keeps ``R_e < b1`` at t), or None."""
+    reach(t) > b1(t)`` (then no admissible input keeps ``R_e < b1`` at t), or None;
+    ``bounds`` names the speed bounds :func:`reach` used."""
     if env.get("V_max") is None:
         return None
     x0 = scenario.initial
-    covered = reach(env, w.t)
+    covered = reach(env, w.t, impulse)
     gap = np.hypot(w.x_d - x0.x, w.y_d - x0.y) - covered - w.b1
     hit = np.nonzero(gap > 0.0)[0]
     if len(hit) == 0:
         return None
     i = int(hit[0])
     dist = float(np.hypot(w.x_d[i] - x0.x, w.y_d[i] - x0.y))
-    return {"kind": "speed-envelope", "t": float(w.t[i]), "distance": dist,
+    both = impulse is not None and impulse.get("applies")
+    return {"kind": "speed-envelope", "bounds": ["energy", "impulse"] if both else ["energy"],
+            "t": float(w.t[i]), "distance": dist,
             "V_max": env["V_max"], "reach": float(covered[i]), "b1": float(w.b1[i]),
             "statement": (f"at t = {w.t[i]:g} s the reference is {dist:.6g} from p(0), the "
                           f"vessel at most {covered[i]:.6g} (its speed bound's integral), "
@@ -673,11 +767,14 @@ def feasibility(scenario: Any, out: Path, *, horizon: float | None = None,
     horizon, grid, N = check_options(scenario, horizon, grid, margin)
     say = echo or (lambda s: None)
     w = world(scenario, grid, N)
-    env = speed_envelope(scenario, np.max(np.abs(w.tau_w), axis=0), w.current)
-    cert = certificate(scenario, w, env)
+    tau_w_max = np.max(np.abs(w.tau_w), axis=0)
+    env = speed_envelope(scenario, tau_w_max, w.current)
+    imp = impulse_envelope(scenario, tau_w_max, w.current) if env.get("V_max") else None
+    cert = certificate(scenario, w, env, imp)
     doc: dict[str, Any] = {
         "scenario": scenario.name, "horizon_s": horizon, "grid_s": grid, "intervals": N,
-        "substeps": SUBSTEPS, "margin": margin, "speed_envelope": env, "certificate": cert,
+        "substeps": SUBSTEPS, "margin": margin, "speed_envelope": env,
+        "impulse_envelope": imp, "certificate": cert,
         "approximations": _approximations(scenario), "rounds": [], "witness": None}
     if cert is not None:
         doc.update(verdict="infeasible", solver=None)
@@ -723,19 +820,45 @@ def _decided(scenario: Any) -> Any:
 
 def verdict_key(scenario: Any, horizon: float | None = None) -> str:
     """A hash of everything a verdict depends on: the scenario (:func:`_decided`), the
-    horizon, the package's kernel sources and this module's and the symbolic models' code."""
+    horizon, the oracle's code (:func:`_oracle_code`) and the two compiled loops it runs — the
+    world's run without command and the replay's (:func:`usvtrack.sim.compose.loop_module`,
+    whose name hashes every source its combination uses). Editing a law, or any kernel that
+    neither loop uses, keeps every verdict."""
     import hashlib
 
     from ..config import dumps
-    from ..core.jit import source_hash
-    from ..models import symbolic
+    from ..sim.compose import loop_module
 
-    h = hashlib.sha256(dumps(_decided(scenario)).encode())
+    decided = _decided(scenario)
+    h = hashlib.sha256(dumps(decided).encode())
     h.update(repr(horizon).encode())
-    h.update(source_hash().encode())
-    for mod in (__file__, symbolic.__file__):
-        h.update(Path(mod).read_bytes())
+    h.update(_oracle_code().encode())
+    for s in (_open_loop(decided, decided.simulation.T),
+              replay_scenario(decided, np.zeros((2, 1)), decided.simulation.T,
+                              decided.simulation.T)):
+        h.update(loop_module(s).__name__.encode())
     return h.hexdigest()[:20]
+
+
+@functools.cache
+def _oracle_code() -> str:
+    """A hash of the oracle's own code, once per process: this module, the symbolic models,
+    the Python that steps and runs the loops, and CasADi's version (it ships IPOPT)."""
+    import hashlib
+    from importlib import metadata
+
+    from ..models import symbolic
+    from ..sim import machine, simulate, stepped
+
+    try:
+        version = metadata.version("casadi")
+    except metadata.PackageNotFoundError:  # no verdict can have been computed: keys still work
+        version = "-"
+    h = hashlib.sha256(version.encode())
+    for mod in (__file__, symbolic.__file__, machine.__file__, simulate.__file__,
+                stepped.__file__):
+        h.update(Path(mod).read_bytes())
+    return h.hexdigest()
 
 
 def cache_path(scenario: Any, horizon: float | None = None) -> Path:
