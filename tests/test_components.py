@@ -318,6 +318,20 @@ def test_switching_a_component_by_dotted_path_keeps_shared_fields():
     assert s.set("target.x_d0", 1.5).reference.x_d0 == 1.5  # the older name
 
 
+def test_a_shared_field_of_another_kind_takes_the_new_components_default():
+    # open-loop's tau_u is a number, replay's a list: switching either way keeps what fits
+    s = usvtrack.paper_scenario("I").set_all([("controller.name", "open-loop"),
+                                              ("controller.tau_u", 0.3)])
+    r = s.set("controller.name", "replay")
+    assert r.controller_name == "replay" and r.controller.tau_u == (0.0,)
+    r = r.set_all([("controller.tau_u", [0.1, 0.2]), ("controller.tau_r", [0.0, 0.0]),
+                   ("controller.dt", 0.5)])
+    back = r.set("controller.name", "open-loop")
+    assert back.controller.tau_u == 0.0 and back.controller_name == "open-loop"
+    assert s.set("controller.name", "replay").set("controller.name", "open-loop") \
+        .controller.tau_u == 0.0  # the value that did not fit is not remembered
+
+
 def test_components_command_lists_every_registered_component():
     r = subprocess.run([sys.executable, "-m", "usvtrack", "components"], capture_output=True,
                        text=True, check=True)
