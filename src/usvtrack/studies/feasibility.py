@@ -812,8 +812,10 @@ def _finite(v: Any) -> Any:
 
 def _decided(scenario: Any) -> Any:
     """What a verdict depends on: the scenario without its law, its sensor and its estimator
-    (the witness is an input sequence: what a law would see plays no part)."""
-    s = scenario.set_all([("controller.name", "open-loop"), ("sensor.kind", "ideal"),
+    (the witness is an input sequence: what a law would see plays no part). The law becomes
+    open-loop at its defaults: an open-loop law's own commands are a law too."""
+    s = scenario.set_all([("controller.name", "open-loop"), ("controller.tau_u", 0.0),
+                          ("controller.tau_r", 0.0), ("sensor.kind", "ideal"),
                           ("estimator.kind", "none")])
     return s.replace(name="-", description="-")
 
