@@ -52,12 +52,9 @@ def _certify(job: tuple[str, str, int]) -> tuple[int, bool, bool, float, float]:
     s = loads_study(stress_text(family, base=base)).case(k)[0]
     _, grid, N = fz.check_options(s, None, None)
     w = fz.world(s, grid, N)
-    tau_w_max = np.max(np.abs(w.tau_w), axis=0)
-    env = fz.speed_envelope(s, tau_w_max, w.current)
-    imp = fz.impulse_envelope(s, tau_w_max, w.current)
+    env, imp, both = fz.proof(s, w)
     x0 = s.initial
     gap = np.hypot(w.x_d - x0.x, w.y_d - x0.y) - fz.reach(env, w.t, imp) - w.b1
-    both = fz.certificate(s, w, env, imp)
     return (k, fz.certificate(s, w, env) is not None, both is not None,
             float(gap.max()), float("nan") if both is None else both["t"])
 

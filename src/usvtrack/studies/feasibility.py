@@ -47,11 +47,10 @@ import numpy as np
 
 from ..core.params import ConfigError
 
-__all__ = ["World", "world", "speed_envelope", "impulse_envelope", "reach", "certificate", "solve",
-           "replay_scenario",
-           "feasibility", "check_options", "verdict_key", "cached_verdict", "verdict_at",
-           "MARGIN",
-           "INTERVALS", "SUBSTEPS", "ROUNDS", "PlanKind", "PLAN_KINDS"]
+__all__ = ["World", "world", "speed_envelope", "impulse_envelope", "reach", "certificate", "proof",
+           "solve", "replay_scenario", "feasibility", "check_options", "verdict_key",
+           "cached_verdict", "verdict_at", "MARGIN", "INTERVALS", "SUBSTEPS", "ROUNDS",
+           "PlanKind", "PLAN_KINDS"]
 
 #: default relative margin of the path constraint: R_e ≤ (1 − MARGIN) b1 in the NLP
 MARGIN = 0.1
@@ -102,6 +101,8 @@ IPOPT = {"max_iter": 500, "print_level": 0, "sb": "yes", "tol": 1e-6, "acceptabl
          "mu_strategy": "adaptive"}
 #: directions of the speed-envelope search (a Fibonacci sphere)
 DIRECTIONS = 4000
+#: the radii sampled along every ray of the envelopes' searches (:func:`_rays`)
+RADII = np.geomspace(1e-4, 1e4, 161)
 #: directions of the impulse envelope's search (a circle in the (u, v) plane)
 IMPULSE_DIRECTIONS = 3600
 #: the envelope's largest energy and net power are raised by this factor: the search samples
@@ -200,6 +201,49 @@ def _fibonacci(n: int) -> np.ndarray:
     return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
 
 
+@dataclass(frozen=True)
+class _Hull:
+    """What both envelopes read off the model: the inertia ``M``, the largest force on each
+    axis ``F`` (the thrusters' through ``|G|`` times the command limits, plus the
+    disturbance's), the state's rates with no force (:meth:`free`), the initial velocity
+    relative to the current ``nu0`` and the current's speed ``Vc``."""
+
+    M: np.ndarray
+    F: np.ndarray
+    f: Any
+    nu0: np.ndarray
+    Vc: float
+    L: float
+
+    def free(self, nu: np.ndarray) -> np.ndarray:
+        """``ν̇`` at ``τ = 0`` for each column of ``nu`` (3×k)."""
+        k = nu.shape[1]
+        x = np.vstack([np.zeros((3, k)), nu])
+        return np.asarray(self.f(x, np.zeros((3, k)), np.zeros((2, k))))[3:]
+
+
+def _hull(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray) -> _Hull | str:
+    """The scenario's :class:`_Hull`, or why no envelope applies (a command without a limit, a
+    current that varies in time: the arguments need both)."""
+    from ..models.symbolic import allocation_of, vessel_function
+
+    V = scenario.component("vessel")
+    lim = scenario.command_limits()
+    if any(v is None for v in lim):
+        return "a command has no limit"
+    if np.ptp(current, axis=0).max() > 1e-12:
+        return "the current varies in time"
+    G, *_ = allocation_of(scenario.component("thruster"), scenario.thruster)
+    x0 = scenario.initial
+    c, sn = math.cos(x0.psi), math.sin(x0.psi)
+    uc, vc = c * current[0, 0] + sn * current[0, 1], c * current[0, 1] - sn * current[0, 0]
+    return _Hull(M=np.asarray(V.mass_matrix(scenario.vessel), dtype=float),
+                 F=np.abs(G) @ np.array(lim, dtype=float) + np.asarray(tau_w_max, dtype=float),
+                 f=vessel_function(V, scenario.vessel),
+                 nu0=np.array([x0.u - uc, x0.v - vc, x0.r]), Vc=float(np.hypot(*current[0])),
+                 L=float(getattr(V, "length", 1.0) or 1.0))
+
+
 def speed_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray) -> dict[str, Any]:
     """How fast the vessel can be over ground, at most, from its initial state, with its forces
     inside their limits, the disturbance's at most ``tau_w_max`` per axis and a constant
@@ -218,50 +262,33 @@ def speed_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray) ->
     rays sample the space). The speed over ground is at most ``√(2E/λ) + |V_c|``, λ the least
     eigenvalue of the (u, v) block of M with r eliminated. None where a force has no limit or
     the current varies: the argument needs both."""
-    from ..models.symbolic import allocation_of, vessel_function
-
-    V = scenario.component("vessel")
-    M = np.asarray(V.mass_matrix(scenario.vessel), dtype=float)
-    lim = scenario.command_limits()
-    if any(v is None for v in lim):
-        return {"V_max": None, "why": "a command has no limit"}
-    if np.ptp(current, axis=0).max() > 1e-12:
-        return {"V_max": None, "why": "the current varies in time"}
-    G, *_ = allocation_of(scenario.component("thruster"), scenario.thruster)
-    F = np.abs(G) @ np.array(lim, dtype=float) + np.asarray(tau_w_max, dtype=float)
-    f = vessel_function(V, scenario.vessel)
-    L = float(getattr(V, "length", 1.0) or 1.0)
+    h = _hull(scenario, tau_w_max, current)
+    if isinstance(h, str):
+        return {"V_max": None, "why": h}
+    M, F, L = h.M, h.F, h.L
 
     def net(nu: np.ndarray) -> np.ndarray:  # P_in − P_d of each column of nu (3, k)
-        k = nu.shape[1]
-        x = np.vstack([np.zeros((3, k)), nu])
-        nudot = np.asarray(f(x, np.zeros((3, k)), np.zeros((2, k))))[3:]
-        return np.abs(nu).T @ F + np.einsum("ik,ij,jk->k", nu, M, nudot)
+        return np.abs(nu).T @ F + np.einsum("ik,ij,jk->k", nu, M, h.free(nu))
 
     dirs = _fibonacci(DIRECTIONS) * np.array([1.0, 1.0, 1.0 / L])
     dirs /= np.linalg.norm(dirs * np.array([1.0, 1.0, L]), axis=1)[:, None]
     # the largest net power, and the largest E where P_d = P_in, along each ray
-    P_max, E_star, _ = _rays(net, dirs, lambda nb: 0.5 * np.einsum("ni,ij,nj->n", nb, M, nb))
-    x0 = scenario.initial
-    c, sn = math.cos(x0.psi), math.sin(x0.psi)
-    uc, vc = c * current[0, 0] + sn * current[0, 1], c * current[0, 1] - sn * current[0, 0]
-    nu0 = np.array([x0.u - uc, x0.v - vc, x0.r])
-    E0 = 0.5 * nu0 @ M @ nu0
+    P_max, E_star = _rays(net, dirs, lambda nb: 0.5 * np.einsum("ni,ij,nj->n", nb, M, nb))
+    E0 = 0.5 * h.nu0 @ M @ h.nu0
     S = M[:2, :2] - np.outer(M[:2, 2], M[2, :2]) / M[2, 2]
     lam = float(np.linalg.eigvalsh(S)[0])
     E_max = ENVELOPE_SAFETY * max(E0, E_star)
-    Vc = float(np.hypot(*current[0]))
-    return {"V_max": math.sqrt(2.0 * E_max / lam) + Vc, "E_max": E_max, "E_star": E_star,
+    return {"V_max": math.sqrt(2.0 * E_max / lam) + h.Vc, "E_max": E_max, "E_star": E_star,
             "E0": E0, "P_max": ENVELOPE_SAFETY * P_max, "lambda_uv": lam, "F_max": F.tolist(),
-            "current": Vc, "directions": DIRECTIONS, "safety": ENVELOPE_SAFETY}
+            "current": h.Vc, "directions": DIRECTIONS, "safety": ENVELOPE_SAFETY}
 
 
-def _rays(net, dirs: np.ndarray, weight) -> tuple[float, float, bool]:
+def _rays(net, dirs: np.ndarray, weight) -> tuple[float, float]:
     """Along each ray ``s d`` of ``dirs`` (n×k): the largest of ``net`` (a function of the
     columns of a k×m array), refined between the best point's neighbours, and the largest
     ``weight`` at the last crossing of ``net = 0`` (bisected 40 times) among the rays that have
     one (:func:`speed_envelope`, :func:`impulse_envelope`)."""
-    s = np.geomspace(1e-4, 1e4, 161)
+    s = RADII
     n, k = len(dirs), len(s)
     g = net((dirs[:, :, None] * s[None, None, :]).transpose(1, 0, 2).reshape(dirs.shape[1], -1))
     g = g.reshape(n, k)
@@ -277,7 +304,7 @@ def _rays(net, dirs: np.ndarray, weight) -> tuple[float, float, bool]:
         up = net((dirs * m[:, None]).T) >= 0.0
         a, b = np.where(up, m, a), np.where(up, b, m)
     w = weight(dirs * b[:, None])
-    return top, float(np.max(w[has])) if has.any() else 0.0, bool(has.any())
+    return top, float(np.max(w[has])) if has.any() else 0.0
 
 
 def impulse_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray,
@@ -298,29 +325,19 @@ def impulse_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray,
 
     The speed over ground is at most ``|p|/σ + |V_c|``, σ the least singular value of
     ``M_t``. ``applies`` False, with ``why``, where the model lacks the form."""
-    from ..models.symbolic import allocation_of, vessel_function
-
-    V = scenario.component("vessel")
-    M = np.asarray(V.mass_matrix(scenario.vessel), dtype=float)
-    lim = scenario.command_limits()
-    if any(v is None for v in lim) or np.ptp(current, axis=0).max() > 1e-12:
-        return {"applies": False, "why": "a command has no limit or the current varies"}
+    h = _hull(scenario, tau_w_max, current)
+    if isinstance(h, str):
+        return {"applies": False, "why": h}
+    M, F = h.M, h.F
     if np.abs(M[:2, 2]).max() > 1e-12 * np.abs(M).max():
         return {"applies": False, "why": "the impulse has a yaw term (M's m13, m23)"}
-    G, *_ = allocation_of(scenario.component("thruster"), scenario.thruster)
-    F = np.abs(G) @ np.array(lim, dtype=float) + np.asarray(tau_w_max, dtype=float)
-    f = vessel_function(V, scenario.vessel)
     Mt = M[:2, :2]
 
     def minus_d(nu: np.ndarray) -> np.ndarray:  # −d_t = (M ν̇)_t + r × p at τ = 0, (3, k) -> (2, k)
-        k = nu.shape[1]
-        nudot = np.asarray(f(np.vstack([np.zeros((3, k)), nu]), np.zeros((3, k)),
-                             np.zeros((2, k))))[3:]
         p = Mt @ nu[:2]
-        return (M @ nudot)[:2] + np.vstack([-nu[2] * p[1], nu[2] * p[0]])
+        return (M @ h.free(nu))[:2] + np.vstack([-nu[2] * p[1], nu[2] * p[0]])
 
-    L = float(getattr(V, "length", 1.0) or 1.0)
-    nu = np.random.default_rng(0).normal(size=(3, 400)) * np.array([[2.0], [2.0], [2.0 / L]])
+    nu = np.random.default_rng(0).normal(size=(3, 400)) * np.array([[2.0], [2.0], [2.0 / h.L]])
     free = nu * np.array([[1.0], [1.0], [0.0]])
     d_r, d_0 = minus_d(nu), minus_d(free)
     if np.abs(d_r - d_0).max() > 1e-9 * (1.0 + np.abs(d_0).max()):
@@ -335,20 +352,16 @@ def impulse_envelope(scenario: Any, tau_w_max: np.ndarray, current: np.ndarray,
 
     th = (np.arange(IMPULSE_DIRECTIONS) + 0.5) * 2.0 * np.pi / IMPULSE_DIRECTIONS
     dirs = np.stack([np.cos(th), np.sin(th)], axis=1)
-    Q_max, W_star, _ = _rays(Q, dirs, lambda nb: 0.5 * np.sum((nb @ Mt.T) ** 2, axis=1))
-    grid = (dirs[:, :, None] * np.geomspace(1e-4, 1e4, 161)).transpose(1, 0, 2).reshape(2, -1)
+    Q_max, W_star = _rays(Q, dirs, lambda nb: 0.5 * np.sum((nb @ Mt.T) ** 2, axis=1))
+    grid = (dirs[:, :, None] * RADII).transpose(1, 0, 2).reshape(2, -1)
     dissipates = float(np.max(np.einsum("ik,ik->k", Mt @ grid, plane(grid)))) <= 0.0
-    x0 = scenario.initial
-    c, sn = math.cos(x0.psi), math.sin(x0.psi)
-    uc, vc = c * current[0, 0] + sn * current[0, 1], c * current[0, 1] - sn * current[0, 0]
-    p0 = float(np.hypot(*(Mt @ np.array([x0.u - uc, x0.v - vc]))))
+    p0 = float(np.hypot(*(Mt @ h.nu0[:2])))
     sigma = float(np.linalg.svd(Mt, compute_uv=False)[-1])
     W_max = ENVELOPE_SAFETY * max(0.5 * p0 * p0, W_star)
-    Vc = float(np.hypot(*current[0]))
-    return {"applies": True, "V_max": math.sqrt(2.0 * W_max) / sigma + Vc, "W_max": W_max,
+    return {"applies": True, "V_max": math.sqrt(2.0 * W_max) / sigma + h.Vc, "W_max": W_max,
             "W0": 0.5 * p0 * p0, "Q_max": ENVELOPE_SAFETY * Q_max, "p0": p0,
             "F_t": float(np.hypot(F[0], F[1])) if dissipates else None, "sigma": sigma,
-            "current": Vc, "directions": IMPULSE_DIRECTIONS, "safety": ENVELOPE_SAFETY}
+            "current": h.Vc, "directions": IMPULSE_DIRECTIONS, "safety": ENVELOPE_SAFETY}
 
 
 def reach(env: dict[str, Any], t: np.ndarray, impulse: dict[str, Any] | None = None,
@@ -391,6 +404,17 @@ def certificate(scenario: Any, w: World, env: dict[str, Any],
             "statement": (f"at t = {w.t[i]:g} s the reference is {dist:.6g} from p(0), the "
                           f"vessel at most {covered[i]:.6g} (its speed bound's integral), "
                           f"short by more than b1(t) = {w.b1[i]:.6g}")}
+
+
+def proof(scenario: Any, w: World) -> tuple[dict[str, Any], dict[str, Any] | None,
+                                            dict[str, Any] | None]:
+    """``(speed envelope, impulse envelope, certificate)`` of ``scenario`` in its world ``w``,
+    the disturbance's largest force per axis taken from ``w``; the impulse envelope only where
+    the speed envelope exists, the certificate None where they prove nothing."""
+    tau_w_max = np.max(np.abs(w.tau_w), axis=0)
+    env = speed_envelope(scenario, tau_w_max, w.current)
+    imp = impulse_envelope(scenario, tau_w_max, w.current) if env.get("V_max") else None
+    return env, imp, certificate(scenario, w, env, imp)
 
 
 # --- the optimal-control problem ---------------------------------------------------------------
@@ -767,10 +791,7 @@ def feasibility(scenario: Any, out: Path, *, horizon: float | None = None,
     horizon, grid, N = check_options(scenario, horizon, grid, margin)
     say = echo or (lambda s: None)
     w = world(scenario, grid, N)
-    tau_w_max = np.max(np.abs(w.tau_w), axis=0)
-    env = speed_envelope(scenario, tau_w_max, w.current)
-    imp = impulse_envelope(scenario, tau_w_max, w.current) if env.get("V_max") else None
-    cert = certificate(scenario, w, env, imp)
+    env, imp, cert = proof(scenario, w)
     doc: dict[str, Any] = {
         "scenario": scenario.name, "horizon_s": horizon, "grid_s": grid, "intervals": N,
         "substeps": SUBSTEPS, "margin": margin, "speed_envelope": env,
@@ -814,9 +835,8 @@ def _decided(scenario: Any) -> Any:
     """What a verdict depends on: the scenario without its law, its sensor and its estimator
     (the witness is an input sequence: what a law would see plays no part). The law becomes
     open-loop at its defaults: an open-loop law's own commands are a law too."""
-    s = scenario.set_all([("controller.name", "open-loop"), ("controller.tau_u", 0.0),
-                          ("controller.tau_r", 0.0), ("sensor.kind", "ideal"),
-                          ("estimator.kind", "none")])
+    s = _open_loop(scenario, scenario.simulation.T).set_all([("sensor.kind", "ideal"),
+                                                             ("estimator.kind", "none")])
     return s.replace(name="-", description="-")
 
 
@@ -835,9 +855,8 @@ def verdict_key(scenario: Any, horizon: float | None = None) -> str:
     h = hashlib.sha256(dumps(decided).encode())
     h.update(repr(horizon).encode())
     h.update(_oracle_code().encode())
-    for s in (_open_loop(decided, decided.simulation.T),
-              replay_scenario(decided, np.zeros((2, 1)), decided.simulation.T,
-                              decided.simulation.T)):
+    T = decided.simulation.T
+    for s in (decided, replay_scenario(decided, np.zeros((2, 1)), T, T)):  # the world, a replay
         h.update(loop_module(s).__name__.encode())
     return h.hexdigest()[:20]
 
